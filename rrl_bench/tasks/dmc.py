@@ -1,0 +1,70 @@
+"""DeepMind Control Suite tasks (dm_control), with the paper's action repeats."""
+from __future__ import annotations
+
+import importlib
+
+import mujoco
+import numpy as np
+from dm_control import suite
+from dm_control.mujoco import wrapper
+from gymnasium import spaces
+
+from rrl_bench.tasks.simulator import SpecEditor, compile_with_edits
+
+
+class DMCSimulator:
+    def __init__(self, domain: str, task: str, action_repeat: int, proprio_joints: tuple[str, ...],
+                 editors: list[SpecEditor]):
+        self.env = suite.load(domain, task, task_kwargs={"random": 0})
+        if editors:
+            xml, assets = importlib.import_module(f"dm_control.suite.{domain}").get_model_and_assets()
+            model = compile_with_edits(mujoco.MjSpec.from_string(xml, assets), editors)
+            # In place, so the domain's Physics subclass and the task keep working.
+            self.env.physics._reload_from_model(wrapper.MjModel(model))
+        self.physics = self.env.physics
+        self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
+        self.action_repeat = action_repeat
+        spec = self.env.action_spec()
+        self.action_space = spaces.Box(spec.minimum.astype(np.float32), spec.maximum.astype(np.float32))
+        self._proprio_qpos = np.array([self.model.joint(n).qposadr[0] for n in proprio_joints])
+        self.proprio_dim = len(self._proprio_qpos)
+        self._obs = None
+        self.reset(0)
+        self.state_dim = self.state().shape[0]
+
+    def reset(self, seed: int) -> None:
+        self.env.task._random = np.random.RandomState(seed)  # the task draws its initial state here
+        self._obs = self.env.reset().observation
+
+    def step(self, action: np.ndarray) -> tuple[float, bool]:
+        reward = 0.0
+        for _ in range(self.action_repeat):
+            ts = self.env.step(action)
+            reward += ts.reward or 0.0
+            if ts.last():
+                break
+        self._obs = ts.observation
+        return float(reward), False  # DMC tasks have no success flag: they report return
+
+    def state(self) -> np.ndarray:
+        return np.concatenate([np.asarray(v, dtype=np.float64).ravel() for v in self._obs.values()])
+
+    def proprio(self) -> np.ndarray:
+        return self.data.qpos[self._proprio_qpos].astype(np.float32)
+
+    def get_sim_state(self) -> dict[str, np.ndarray]:
+        return {
+            "physics": self.physics.get_state().copy(),
+            # some tasks move bodies/geoms at reset (reacher target, finger target)
+            "body_pos": self.model.body_pos.copy(),
+            "geom_pos": self.model.geom_pos.copy(),
+            "site_pos": self.model.site_pos.copy(),
+        }
+
+    def set_sim_state(self, s: dict[str, np.ndarray]) -> None:
+        self.model.body_pos[:] = s["body_pos"]
+        self.model.geom_pos[:] = s["geom_pos"]
+        self.model.site_pos[:] = s["site_pos"]
+        with self.physics.reset_context():
+            self.physics.set_state(s["physics"])
+        self._obs = self.env.task.get_observation(self.physics)
