@@ -1,0 +1,1 @@
+"""Demonstrations: on-disk format, experts, importers, cached generation and pixel replay."""
