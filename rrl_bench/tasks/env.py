@@ -5,6 +5,8 @@ Each frame is rendered exactly once per step (or never, with pixels=False).
 """
 from __future__ import annotations
 
+import time
+
 import gymnasium as gym
 import mujoco
 import numpy as np
@@ -43,6 +45,7 @@ class TaskEnv(gym.Env):
         self._sensor_rng = None
         self.episode_params: dict = {}
         self.renders = 0  # frames rendered since construction (the render-once check counts these)
+        self.seconds = {"simulate": 0.0, "render": 0.0}  # cost counters for the compute report
 
     def _make_renderer(self, shadow_size: int) -> mujoco.Renderer:
         model = self.sim.model
@@ -71,7 +74,9 @@ class TaskEnv(gym.Env):
 
     def step(self, action):
         action = np.asarray(action, dtype=np.float64)
+        t0 = time.perf_counter()
         reward, success = self.sim.step(action)
+        self.seconds["simulate"] += time.perf_counter() - t0
         self._t += 1
         truncated = self._t >= self.horizon
         return self._observe(), reward, False, truncated, {"success": success}
@@ -86,11 +91,13 @@ class TaskEnv(gym.Env):
 
     # -- observation ---------------------------------------------------------------------
     def render_pixels(self) -> np.ndarray:
+        t0 = time.perf_counter()
         frames = np.empty((len(self._camera_ids), self.image_size, self.image_size, 3), np.uint8)
         for i, cam in enumerate(self._camera_ids):
             self._renderer.update_scene(self.sim.data, camera=cam)
             self._renderer.render(out=frames[i])
             self.renders += 1
+        self.seconds["render"] += time.perf_counter() - t0
         return frames
 
     def _observe(self) -> dict:

@@ -1,0 +1,35 @@
+"""Uniform random actions: the plumbing baseline (trains nothing)."""
+from __future__ import annotations
+
+import numpy as np
+
+from rrl_bench import seeding
+from rrl_bench.agent import RunContext
+from rrl_bench.tasks import make
+
+
+class RandomAgent:
+    needs_pixels = False
+
+    def __init__(self, low: np.ndarray, high: np.ndarray, seed: int):
+        self.low, self.high, self.seed = low, high, seed
+        self.rng = seeding.rng(seed, "random-policy")
+
+    def reset(self, episode_seeds: list[int]) -> None:
+        # Tie the stream to the episodes, so a resumed evaluation draws what a fresh one would.
+        self.rng = seeding.rng(self.seed, "random-policy", *episode_seeds)
+
+    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        n = len(next(iter(obs.values())))
+        return self.rng.uniform(self.low, self.high, size=(n, len(self.low))).astype(np.float32)
+
+    def provenance(self) -> dict:
+        return {"encoder": None, "weights": None}
+
+
+def train(ctx: RunContext) -> RandomAgent:
+    env = make(ctx.task.id, pixels=False)
+    low, high = env.action_space.low.copy(), env.action_space.high.copy()
+    env.close()
+    ctx.progress("train", 1, 1)
+    return RandomAgent(low, high, ctx.spec.seed)

@@ -1,0 +1,137 @@
+"""The `rrl-bench` command line."""
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+
+import click
+
+# Sub-commands that live beside the code they drive, loaded only when called.
+_LAZY = {
+    "distractors": ("rrl_bench.perturb.cli", "cli", "preview the evaluation conditions"),
+    "demos": ("rrl_bench.demos.cli", "cli", "generate, import and inspect demonstrations"),
+    "report": ("rrl_bench.report.cli", "report", "write the HTML/Markdown/JSON report of a suite"),
+    "compare": ("rrl_bench.report.cli", "compare", "CI regression gate against a baseline results.json"),
+    "leaderboard": ("rrl_bench.report.cli", "leaderboard", "add to and show leaderboard.csv"),
+}
+_BENCH = {
+    "render": ("rrl_bench.bench_render", "command", "per-task step and render cost"),
+    "encoders": ("rrl_bench.encoders.bench", "command", "encoder throughput, batched vs one at a time"),
+    "sampler": ("rrl_bench.algos.sampler_bench", "command", "naive loop vs batched sampler vs encoder limit"),
+}
+
+
+class LazyGroup(click.Group):
+    def __init__(self, *args, lazy: dict, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.lazy = lazy
+
+    def list_commands(self, ctx):
+        return sorted(set(super().list_commands(ctx)) | set(self.lazy))
+
+    def get_command(self, ctx, name):
+        if name in self.lazy:
+            module, attr, help_text = self.lazy[name]
+            try:
+                return getattr(importlib.import_module(module), attr)
+            except (ImportError, AttributeError) as exc:
+                @click.command(name, help=f"{help_text} (not available: {exc})")
+                def unavailable():
+                    raise click.ClickException(f"'{name}' is not available in this build: {exc}")
+
+                return unavailable
+        return super().get_command(ctx, name)
+
+    def format_commands(self, ctx, formatter):
+        rows = [(n, (self.lazy[n][2] if n in self.lazy else self.get_command(ctx, n).get_short_help_str()))
+                for n in self.list_commands(ctx)]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
+
+
+@click.group(cls=LazyGroup, lazy=_LAZY, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="rrl-bench")
+def main():
+    """rrl-bench: train RRL and its baselines, evaluate them under visual distractors and
+    sensor noise, and report scores, compute cost and regressions.
+
+    Start with `rrl-bench run --suite smoke`, then `rrl-bench run --suite adroit-distractors`.
+    """
+
+
+@main.command()
+@click.option("--suite", "suite_name", required=True, help="shipped suite name (see `list suites`) or path to a .toml")
+@click.option("--profile", default=None, help="override the suite's budget profile: smoke | quick | paper")
+@click.option("--workers", default=1, show_default=True, help="parallel runs on this machine (process pool)")
+@click.option("--store", default="runs", show_default=True, help="run store directory (may be a shared filesystem)")
+@click.option("--encoder-weights", default="imagenet", show_default=True,
+              help="imagenet | random (unofficial, labelled) | PATH to a state dict")
+@click.option("--executor", type=click.Choice(["local", "ray"]), default="local", show_default=True)
+@click.option("--address", default=None, help="Ray cluster address (auto | ray://host:10001); ray executor only")
+@click.option("--cpus-per-run", default=1.0, show_default=True, help="Ray resources per run")
+@click.option("--gpus-per-run", default=0.0, show_default=True, help="Ray resources per run (fractions allowed)")
+@click.option("--retries", default=2, show_default=True, help="Ray: retries of a run whose worker died")
+@click.option("--no-report", is_flag=True, help="skip writing the report after the runs")
+@click.option("--quiet", is_flag=True, help="no progress bars")
+def run(suite_name, profile, workers, store, encoder_weights, executor, address, cpus_per_run, gpus_per_run,
+        retries, no_report, quiet):
+    """Train and evaluate every run of a suite; finished runs are skipped, killed ones resume."""
+    from rrl_bench import preflight
+    from rrl_bench.executor import run_suite
+    from rrl_bench.suites import load_suite
+
+    suite = _or_fail(lambda: load_suite(suite_name, profile))
+    _or_fail(lambda: preflight.check(suite, encoder_weights, executor))
+    options = {}
+    if executor == "ray":
+        options = {"address": address, "cpus_per_run": cpus_per_run, "gpus_per_run": gpus_per_run, "retries": retries}
+    out = run_suite(suite, store, workers, encoder_weights, executor, progress=not quiet, **options)
+    results = json.loads(out.read_text())
+    click.echo(f"results: {out}")
+    for run_id, err in results["failures"].items():
+        click.echo(f"failed run {run_id}: {err}", err=True)
+    if not no_report:
+        try:
+            from rrl_bench.report import write_report
+        except ImportError:
+            pass
+        else:
+            click.echo(f"report: {write_report(out.parent)}")
+    if results["failures"]:
+        sys.exit(1)
+
+
+@main.command("list")
+@click.argument("what", type=click.Choice(["tasks", "methods", "encoders", "distractors", "suites", "profiles"]))
+@click.option("--json", "as_json", is_flag=True, help="print a JSON list of objects (each has id and description)")
+def list_(what, as_json):
+    """List the registries."""
+    from rrl_bench import registries
+
+    items = registries.describe(what)
+    if as_json:
+        click.echo(json.dumps(items, indent=2))
+        return
+    width = max((len(i["id"]) for i in items), default=0)
+    for item in items:
+        click.echo(f"{item['id']:<{width}}  {item['description']}")
+
+
+@main.group(cls=LazyGroup, lazy=_BENCH)
+def bench():
+    """Measure the expensive parts (render, encode, sample) as ratios within one command."""
+
+
+def _or_fail(fn):
+    """Turn a validation error into one line on stderr and exit code 2."""
+    try:
+        return fn()
+    except ValueError as exc:
+        raise click.ClickException(str(exc).splitlines()[0]) from None
+    except RuntimeError as exc:  # e.g. no GL backend
+        raise click.ClickException(str(exc).splitlines()[0]) from None
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,159 @@
+"""Run a suite: expand the grid, skip finished runs, run the rest, join results.json.
+
+The local executor runs in-process with --workers 1 and in a spawn process pool
+otherwise; the Ray executor (rrl_bench.ray_executor) reuses the same run_one.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import platform
+import queue
+import subprocess
+import threading
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from tqdm import tqdm
+
+import rrl_bench
+from rrl_bench.methods import get_method
+from rrl_bench.runner import collect, run_one
+from rrl_bench.store import RunSpec, RunStore, atomic_write_json
+from rrl_bench.suites import Suite
+
+
+def expand(suite: Suite, encoder_weights: str) -> list[RunSpec]:
+    specs = []
+    for task in suite.tasks:
+        for method in suite.methods:
+            weights = encoder_weights if get_method(method).encoder else "none"
+            for seed in suite.seeds:
+                specs.append(RunSpec(task, method, seed, suite.profile, weights, rrl_bench.__version__))
+    return specs
+
+
+class ProgressBoard:
+    """An overall bar plus one bar per active run, fed by (label, phase, done, total) messages."""
+
+    def __init__(self, total_runs: int, enabled: bool = True):
+        self.enabled = enabled
+        self.overall = tqdm(total=total_runs, desc="suite", unit="run", position=0, disable=not enabled)
+        self.bars: dict[str, tqdm] = {}
+
+    def update(self, label: str, phase: str, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        bar = self.bars.get(label)
+        if bar is None:
+            bar = self.bars[label] = tqdm(total=total, desc=label, position=len(self.bars) + 1, leave=False)
+        bar.set_postfix_str(phase, refresh=False)
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    def finish(self, label: str) -> None:
+        bar = self.bars.pop(label, None)
+        if bar is not None:
+            bar.close()
+        self.overall.update(1)
+
+    def close(self) -> None:
+        for bar in self.bars.values():
+            bar.close()
+        self.overall.close()
+
+
+def _queue_progress(q):
+    return lambda label, phase, done, total: q.put((label, phase, done, total))
+
+
+def _pool_run(spec, conditions, episodes, root, q):
+    return run_one(spec, conditions, episodes, root, progress=_queue_progress(q))
+
+
+def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, board: ProgressBoard) -> dict[str, str]:
+    """Run specs; returns {run_id: error} for runs that failed (the rest of the suite still runs)."""
+    failures = {}
+    args = (list(suite.conditions), suite.eval_episodes, str(store.root))
+    if workers <= 1:
+        for spec in todo:
+            try:
+                run_one(spec, *args, progress=board.update)
+            except Exception as exc:
+                failures[spec.run_id] = f"{type(exc).__name__}: {exc}"
+            board.finish(spec.label)
+        return failures
+    ctx = mp.get_context("spawn")  # fork would share GL contexts and torch threads
+    with ctx.Manager() as manager:
+        q = manager.Queue()
+        stop = threading.Event()
+
+        def pump():
+            while not stop.is_set():
+                try:
+                    board.update(*q.get(timeout=0.2))
+                except queue.Empty:
+                    pass
+
+        thread = threading.Thread(target=pump, daemon=True)
+        thread.start()
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            futures = {pool.submit(_pool_run, spec, *args, q): spec for spec in todo}
+            for fut in as_completed(futures):
+                spec = futures[fut]
+                try:
+                    fut.result()
+                except Exception as exc:
+                    failures[spec.run_id] = f"{type(exc).__name__}: {exc}"
+                board.finish(spec.label)
+        stop.set()
+        thread.join()
+    return failures
+
+
+def provenance() -> dict:
+    import mujoco
+    import numpy
+    import torch
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                                cwd=Path(__file__).parent, timeout=5).stdout.strip() or None
+    except (OSError, subprocess.TimeoutExpired):
+        commit = None
+    return {"code_version": rrl_bench.__version__, "git_commit": commit, "python": platform.python_version(),
+            "mujoco": mujoco.__version__, "torch": torch.__version__, "numpy": numpy.__version__,
+            "device": platform.processor() or platform.machine(), "host": platform.node()}
+
+
+def run_suite(suite: Suite, store_root: str = "runs", workers: int = 1, encoder_weights: str = "imagenet",
+              executor: str = "local", progress: bool = True, **executor_options) -> Path:
+    store = RunStore(store_root)
+    specs = expand(suite, encoder_weights)
+    conditions = list(suite.conditions)
+    todo = [s for s in specs if not store.is_done(s, conditions)]
+    board = ProgressBoard(len(specs), enabled=progress)
+    board.overall.update(len(specs) - len(todo))
+    t0 = time.time()
+    try:
+        if executor == "local":
+            failures = run_local(todo, suite, store, workers, board)
+        elif executor == "ray":
+            from rrl_bench.ray_executor import run_ray
+
+            failures = run_ray(todo, suite, store, board, **executor_options)
+        else:
+            raise ValueError(f"unknown executor {executor!r} (allowed: local, ray)")
+    finally:
+        board.close()
+    results = {
+        "suite": suite.name, "suite_id": suite.suite_id, "profile": suite.profile,
+        "conditions": conditions, "eval_episodes": suite.eval_episodes, "encoder_weights": encoder_weights,
+        "provenance": provenance(), "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "wall_seconds": time.time() - t0, "runs_executed": len(todo),
+        "failures": failures, "runs": [collect(store, s, conditions) for s in specs],
+    }
+    out = store.suite_dir(suite.suite_id) / "results.json"
+    atomic_write_json(out, results)
+    return out

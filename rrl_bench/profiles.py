@@ -1,0 +1,34 @@
+"""Budget profiles: how much compute a suite spends.
+
+Each algorithm keeps its own hyperparameter table keyed by profile name (e.g.
+rrl_bench.algos.dapg), so this module only holds what every run shares.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Profile:
+    name: str
+    description: str
+    eval_episodes: int  # per condition, same fixed seeds for every method
+    image_size: int  # rendered frame size (the encoder crops and resizes from here)
+    horizon_cap: int | None  # cap on episode length (None: the task's horizon)
+    official: bool  # smoke numbers never pass as results (leaderboard refuses them)
+
+    def horizon(self, task_horizon: int) -> int:
+        return min(task_horizon, self.horizon_cap) if self.horizon_cap else task_horizon
+
+    def describe(self) -> dict:
+        return {"id": self.name, "description": self.description, "eval_episodes": self.eval_episodes,
+                "image_size": self.image_size, "horizon_cap": self.horizon_cap, "official": self.official}
+
+
+PROFILES: dict[str, Profile] = {p.name: p for p in [
+    Profile("smoke", "end-to-end plumbing check in minutes; numbers mean nothing", 2, 64, 20, False),
+    Profile("quick", "small budget that fits a 2-core machine in about 90 minutes", 10, 128, None, True),
+    Profile("paper", "the paper's budgets (Table II), 75 evaluation episodes", 75, 256, None, True),
+]}
+
+EVAL_BASE_SEED = 1_000_003  # evaluation episodes draw their reset seeds from this stream, never from training seeds

@@ -1,0 +1,38 @@
+"""One place that lists every registry for `rrl-bench list`."""
+from __future__ import annotations
+
+
+def describe(what: str) -> list[dict]:
+    if what == "tasks":
+        from rrl_bench.tasks.registry import TASKS
+
+        return [t.describe() for t in TASKS.values()]
+    if what == "methods":
+        from rrl_bench.methods import METHODS
+
+        return [m.describe() for m in METHODS.values()]
+    if what == "profiles":
+        from rrl_bench.profiles import PROFILES
+
+        return [p.describe() for p in PROFILES.values()]
+    if what == "suites":
+        from rrl_bench.suites import shipped_suites
+
+        return [s.describe() for s in shipped_suites()]
+    if what == "distractors":
+        from rrl_bench.perturb import CONDITIONS
+
+        return [_describe(c) for c in CONDITIONS.values()]
+    if what == "encoders":
+        try:
+            from rrl_bench.encoders import ENCODERS
+        except ImportError:
+            return []
+        return [_describe(e) for e in ENCODERS.values()]
+    raise ValueError(f"unknown registry {what!r}")
+
+
+def _describe(item) -> dict:
+    if hasattr(item, "describe"):
+        return item.describe()
+    return {"id": item.id, "description": item.description}

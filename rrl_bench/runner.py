@@ -1,0 +1,63 @@
+"""One run, top to bottom: train (or resume), evaluate each condition, record costs.
+
+Called in-process, from a process pool worker, or from a Ray task; all three write the
+same files in the run store.
+"""
+from __future__ import annotations
+
+import json
+import time
+import traceback
+
+from rrl_bench.agent import RunContext
+from rrl_bench.evaluate import evaluate, score
+from rrl_bench.methods import get_method
+from rrl_bench.profiles import PROFILES
+from rrl_bench.store import RunSpec, RunStore, atomic_write_json, read_json
+from rrl_bench.tasks import get_task
+
+
+def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root: str,
+            progress=None, device: str = "cpu") -> dict:
+    """Train and evaluate one run; returns its result record. Finished parts are reused."""
+    progress = progress or (lambda label, phase, done, total: None)
+    store = RunStore(store_root)
+    run_dir = store.begin(spec)
+    method, task, profile = get_method(spec.method), get_task(spec.task), PROFILES[spec.profile]
+    ctx = RunContext(spec, method, task, profile, run_dir, device=device,
+                     progress=lambda phase, done, total: progress(spec.label, phase, done, total))
+    try:
+        t0 = time.perf_counter()
+        agent = method.trainer()(ctx)  # trainers resume from their own checkpoints
+        train_seconds = time.perf_counter() - t0
+        for condition in conditions:
+            path = store.eval_path(spec, condition)
+            if path.exists():
+                continue
+            summary = evaluate(agent, task, condition, eval_episodes, profile,
+                               progress=lambda d, n, c=condition: progress(spec.label, f"eval {c}", d, n))
+            atomic_write_json(path, summary)
+        atomic_write_json(run_dir / "provenance.json", agent.provenance())
+        store.set_status(spec, "done", finished=time.time(), last_train_seconds=train_seconds, error=None)
+    except BaseException as exc:
+        store.set_status(spec, "failed" if isinstance(exc, Exception) else "interrupted",
+                         error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=8))
+        raise
+    return collect(store, spec, conditions)
+
+
+def collect(store: RunStore, spec: RunSpec, conditions: list[str]) -> dict:
+    """The result record of a run, from what is on disk."""
+    run_dir = store.run_dir(spec)
+    record = {"run_id": spec.run_id, **json.loads(spec.canonical()), "status": store.status(spec).get("state"),
+              "conditions": {}}
+    prov = run_dir / "provenance.json"
+    record["provenance"] = read_json(prov) if prov.exists() else {}
+    curve = run_dir / "train" / "curve.csv"
+    record["curve"] = str(curve.relative_to(store.root)) if curve.exists() else None
+    for c in conditions:
+        path = store.eval_path(spec, c)
+        if path.exists():
+            summary = read_json(path)
+            record["conditions"][c] = {"score": score(summary), **summary}
+    return record

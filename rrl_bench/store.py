@@ -1,0 +1,120 @@
+"""Content-addressed run store with atomic writes.
+
+runs/
+  _store/<run_hash>/spec.json      the canonical RunSpec (what the hash covers)
+                  /status.json    running | done | failed (+ error, pid, times)
+                  /train/         trainer-owned: checkpoints, curve.csv
+                  /eval/<condition>.json   one file per evaluation condition
+                  /cost.json      seconds per phase, device, FLOPs
+  <suite_id>/results.json          the suite's joined results
+A killed run leaves no half-written file: every write goes to a temp file that is renamed.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_json(path: Path, obj) -> None:
+    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n")
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def read_json(path: Path):
+    with open(path) as f:
+        return json.load(f)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One training run. Everything that changes what is trained is in here (and in the hash)."""
+
+    task: str
+    method: str
+    seed: int
+    profile: str
+    encoder_weights: str = "imagenet"  # imagenet | random | path to a state dict
+    code_version: str = ""
+
+    def canonical(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+
+    @property
+    def run_id(self) -> str:
+        return hashlib.sha256(self.canonical().encode()).hexdigest()[:16]
+
+    @property
+    def label(self) -> str:
+        return f"{self.task} {self.method} s{self.seed}"
+
+
+class RunStore:
+    def __init__(self, root: Path | str = "runs"):
+        self.root = Path(root)
+
+    def run_dir(self, spec: RunSpec) -> Path:
+        return self.root / "_store" / spec.run_id
+
+    def status(self, spec: RunSpec) -> dict:
+        path = self.run_dir(spec) / "status.json"
+        if not path.exists():
+            return {"state": "new"}
+        try:
+            return read_json(path)
+        except (OSError, json.JSONDecodeError):
+            return {"state": "corrupt"}
+
+    def is_done(self, spec: RunSpec, conditions: list[str]) -> bool:
+        return self.status(spec).get("state") == "done" and all(
+            (self.run_dir(spec) / "eval" / f"{c}.json").exists() for c in conditions
+        )
+
+    def begin(self, spec: RunSpec) -> Path:
+        run_dir = self.run_dir(spec)
+        spec_path = run_dir / "spec.json"
+        if spec_path.exists() and read_json(spec_path) != json.loads(spec.canonical()):
+            raise RuntimeError(f"{spec_path}: stored spec does not match its hash; refusing to overwrite")
+        atomic_write_json(spec_path, json.loads(spec.canonical()))
+        self.set_status(spec, "running", pid=os.getpid(), started=time.time())
+        return run_dir
+
+    def set_status(self, spec: RunSpec, state: str, **extra) -> None:
+        prev = self.status(spec)
+        prev = prev if prev.get("state") not in ("new", "corrupt") else {}
+        atomic_write_json(self.run_dir(spec) / "status.json", {**prev, **extra, "state": state})
+
+    def eval_path(self, spec: RunSpec, condition: str) -> Path:
+        return self.run_dir(spec) / "eval" / f"{condition}.json"
+
+    def suite_dir(self, suite_id: str) -> Path:
+        return self.root / suite_id

@@ -1,0 +1,133 @@
+"""Suite files (suites/*.toml): a grid of tasks x methods x seeds, evaluated under conditions.
+
+    name = "smoke"
+    description = "..."
+    profile = "smoke"                      # smoke | quick | paper
+    tasks = ["adroit/door"]
+    methods = ["random"]
+    seeds = [0]
+    conditions = ["clean"]
+    eval_episodes = 2                      # optional: overrides the profile's count
+
+Validation happens before any work and names the file, the field and what is allowed.
+"""
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from rrl_bench.methods import METHODS
+from rrl_bench.perturb import get_condition
+from rrl_bench.profiles import PROFILES
+from rrl_bench.tasks.registry import TASKS
+
+SUITES_DIR = Path(__file__).resolve().parent.parent / "suites"
+_REQUIRED = ("name", "profile", "tasks", "methods", "seeds", "conditions")
+_OPTIONAL = ("description", "eval_episodes")
+
+
+class SuiteError(ValueError):
+    """A suite file that cannot be run; the message is one line naming file and field."""
+
+
+@dataclass(frozen=True)
+class Suite:
+    name: str
+    description: str
+    profile: str
+    tasks: tuple[str, ...]
+    methods: tuple[str, ...]
+    seeds: tuple[int, ...]
+    conditions: tuple[str, ...]
+    eval_episodes: int
+    path: str
+
+    @property
+    def suite_id(self) -> str:
+        return f"{self.name}-{self.profile}"
+
+    def describe(self) -> dict:
+        return {"id": self.name, "description": self.description, "profile": self.profile,
+                "tasks": list(self.tasks), "methods": list(self.methods), "seeds": list(self.seeds),
+                "conditions": list(self.conditions), "path": self.path}
+
+
+def suite_path(name_or_path: str) -> Path:
+    """A path to a .toml file, or the name of a shipped suite."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        return path
+    return SUITES_DIR / f"{name_or_path}.toml"
+
+
+def load_suite(name_or_path: str, profile: str | None = None, check_available: bool = True) -> Suite:
+    path = suite_path(name_or_path)
+    if not path.exists():
+        shipped = ", ".join(sorted(p.stem for p in SUITES_DIR.glob("*.toml")))
+        raise SuiteError(f"{path}: no such suite file (shipped suites: {shipped})")
+    try:
+        raw = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise SuiteError(f"{path}: not valid TOML ({exc})") from None
+    return validate_suite(raw, str(path), profile, check_available)
+
+
+def validate_suite(raw: dict, where: str, profile: str | None = None, check_available: bool = True) -> Suite:
+    def fail(field: str, msg: str):
+        raise SuiteError(f"{where}: field '{field}': {msg}")
+
+    for key in raw:
+        if key not in _REQUIRED + _OPTIONAL:
+            fail(key, f"unknown field (allowed: {', '.join(_REQUIRED + _OPTIONAL)})")
+    for key in _REQUIRED:
+        if key not in raw:
+            fail(key, "missing (required)")
+
+    def string_list(key: str, allowed) -> tuple[str, ...]:
+        value = raw[key]
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            fail(key, "must be a list of strings")
+        if not value:
+            fail(key, "must not be empty")
+        if len(set(value)) != len(value):
+            fail(key, f"duplicate entries in {value}")
+        for v in value:
+            if allowed is not None and v not in allowed:
+                fail(key, f"unknown value {v!r} (allowed: {', '.join(allowed)})")
+        return tuple(value)
+
+    if not isinstance(raw["name"], str) or not raw["name"].replace("-", "").replace("_", "").isalnum():
+        fail("name", "must be a string of letters, digits, '-' and '_'")
+    prof = profile or raw["profile"]
+    if prof not in PROFILES:
+        fail("profile", f"unknown profile {prof!r} (allowed: {', '.join(PROFILES)})")
+    tasks = string_list("tasks", list(TASKS))
+    methods = string_list("methods", list(METHODS))
+    if check_available:
+        for m in methods:
+            reason = METHODS[m].unavailable_reason()
+            if reason:
+                fail("methods", reason)
+    conditions = string_list("conditions", None)
+    for c in conditions:
+        try:
+            get_condition(c)
+        except ValueError as exc:
+            fail("conditions", str(exc))
+    seeds = raw["seeds"]
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
+        fail("seeds", "must be a non-empty list of non-negative integers")
+    if len(set(seeds)) != len(seeds):
+        fail("seeds", f"duplicate entries in {seeds}")
+    episodes = raw.get("eval_episodes", PROFILES[prof].eval_episodes)
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
+        fail("eval_episodes", "must be a positive integer")
+    description = raw.get("description", "")
+    if not isinstance(description, str):
+        fail("description", "must be a string")
+    return Suite(raw["name"], description, prof, tasks, methods, tuple(seeds), conditions, episodes, where)
+
+
+def shipped_suites() -> list[Suite]:
+    return [load_suite(str(p), check_available=False) for p in sorted(SUITES_DIR.glob("*.toml"))]
