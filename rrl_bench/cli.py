@@ -133,5 +133,15 @@ def _or_fail(fn):
         raise click.ClickException(str(exc).splitlines()[0]) from None
 
 
-if __name__ == "__main__":
+def entry():
+    """Console entry point: a broken GL backend is one line, not a PyOpenGL traceback."""
+    from rrl_bench import _gl
+
+    if _gl.IMPORT_ERROR:
+        click.echo(f"Error: {_gl.IMPORT_ERROR}", err=True)
+        sys.exit(2)
     main()
+
+
+if __name__ == "__main__":
+    entry()

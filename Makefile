@@ -1,0 +1,21 @@
+# Two-command set-up (see README). Both targets are idempotent: the venv is reused and
+# only reinstalled when pyproject.toml changes.
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-$(shell sha256sum pyproject.toml | cut -c1-12)
+export MUJOCO_GL ?= egl
+
+.PHONY: setup run test
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test,ray]'
+	rm -f $(VENV)/.installed-* && touch $@
+
+run: setup
+	$(VENV)/bin/rrl-bench run --suite smoke
+
+test: setup
+	$(VENV)/bin/pytest -q

@@ -1,0 +1,48 @@
+"""`rrl-bench bench render`: physics step and per-frame render cost per task and shadow setting."""
+from __future__ import annotations
+
+import json
+import statistics
+import time
+
+import click
+import numpy as np
+
+from rrl_bench.tasks import TASKS, make
+
+
+def measure(task_id: str, shadow_size: int, image_size: int, steps: int) -> dict:
+    env = make(task_id, image_size=image_size, shadow_size=shadow_size)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    step_ms, render_ms = [], []
+    for _ in range(steps):
+        a = rng.uniform(-1, 1, env.action_space.shape)
+        t0 = time.perf_counter()
+        env.sim.step(a)
+        t1 = time.perf_counter()
+        env.render_pixels()
+        t2 = time.perf_counter()
+        step_ms.append(1e3 * (t1 - t0))
+        render_ms.append(1e3 * (t2 - t1) / len(env.task.cameras))
+    env.close()
+    return {"task": task_id, "shadow_size": shadow_size, "image_size": image_size,
+            "step_ms": statistics.median(step_ms), "render_ms_per_frame": statistics.median(render_ms)}
+
+
+@click.command("render")
+@click.option("--task", "tasks", multiple=True, help="task ids (default: all)")
+@click.option("--shadow-sizes", default="0,1024,4096", show_default=True, help="comma-separated; 0 = shadows off")
+@click.option("--image-size", default=128, show_default=True)
+@click.option("--steps", default=30, show_default=True)
+@click.option("--json", "as_json", is_flag=True)
+def command(tasks, shadow_sizes, image_size, steps, as_json):
+    """Median physics-step and render cost per frame, for each task and shadow map size."""
+    sizes = [int(s) for s in shadow_sizes.split(",")]
+    rows = [measure(t, s, image_size, steps) for t in (tasks or TASKS) for s in sizes]
+    if as_json:
+        click.echo(json.dumps(rows, indent=2))
+        return
+    click.echo(f"{'task':<22}{'shadow':>8}{'step ms':>10}{'render ms/frame':>17}")
+    for r in rows:
+        click.echo(f"{r['task']:<22}{r['shadow_size']:>8}{r['step_ms']:>10.2f}{r['render_ms_per_frame']:>17.2f}")
