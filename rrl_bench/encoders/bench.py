@@ -1,0 +1,111 @@
+"""`rrl-bench bench encoders`: images/s per encoder and batch size, and the gain from batching.
+
+Each timed call is the whole path a sampler pays for: uint8 frames at the encoder's
+render size -> preprocessing -> forward -> float32 features on the host. Batch sizes
+are interleaved within each repeat (so load from other processes hits all alike) and
+the median time per batch size is reported; "x vs 1" is batched throughput over
+one-image-at-a-time throughput measured in the same command.
+"""
+from __future__ import annotations
+
+import json
+import platform
+import statistics
+import time
+
+import click
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from rrl_bench.encoders.backbones import BACKBONES
+from rrl_bench.encoders.errors import EncoderError
+from rrl_bench.encoders.frozen import PRECISIONS, build_encoder, check_weights_available
+
+
+def parse_batches(text: str) -> list[int]:
+    try:
+        sizes = sorted({int(s) for s in text.split(",") if s.strip()})
+    except ValueError:
+        raise click.BadParameter(f"--batch takes comma-separated positive integers, got {text!r}") from None
+    if not sizes or sizes[0] < 1:
+        raise click.BadParameter(f"--batch takes comma-separated positive integers, got {text!r}")
+    return sorted({1, *sizes})  # batch 1 is the one-at-a-time baseline
+
+
+def bench_encoder(enc, batches: list[int], repeats: int, frame_size: int, seed: int = 0) -> list[dict]:
+    frames = np.random.default_rng(seed).integers(0, 256, (max(batches), frame_size, frame_size, 3), np.uint8)
+    for b in batches:  # warm-up: kernel selection and allocator
+        enc.encode(frames[:b])
+    times = {b: [] for b in batches}
+    for _ in range(repeats):
+        for b in batches:
+            start = time.perf_counter()
+            enc.encode(frames[:b])
+            times[b].append(time.perf_counter() - start)
+    one = 1 / statistics.median(times[1])
+    rows = []
+    for b in batches:
+        median = statistics.median(times[b])
+        rows.append({"batch": b, "median_s": median, "images_per_s": b / median, "x_vs_1": b / median / one})
+    return rows
+
+
+def machine(device: str) -> dict:
+    info = {"torch": torch.__version__, "threads": torch.get_num_threads(), "cpu": platform.processor() or
+            platform.machine(), "device": device}
+    if device == "cuda":
+        info["gpu"] = torch.cuda.get_device_name(0)
+    return info
+
+
+@click.command("encoders")
+@click.option("--encoder", "encoders", multiple=True,
+              help="Encoder id, plug-in name or module:function (repeatable). Default: the five ImageNet backbones.")
+@click.option("--encoder-weights", default="imagenet", show_default=True, help="imagenet | random | PATH")
+@click.option("--device", type=click.Choice(["cpu", "cuda"]), default="cpu", show_default=True)
+@click.option("--batch", "batch_text", default="1,8,32", show_default=True, help="Comma-separated batch sizes.")
+@click.option("--repeats", type=click.IntRange(1), default=5, show_default=True, help="Timed calls per batch size.")
+@click.option("--input-size", type=click.IntRange(16), default=None,
+              help="Network input side (default: the encoder's, 224 for backbones); frames keep the 224/256 crop.")
+@click.option("--precision", type=click.Choice(list(PRECISIONS)), default="fp32", show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed for random weights.")
+@click.option("--threads", type=click.IntRange(1), default=None, help="torch CPU threads (default: torch's choice).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON document instead of a table.")
+def command(encoders, encoder_weights, device, batch_text, repeats, input_size, precision, seed, threads, as_json):
+    """Throughput of the frozen encoders (images/s) and the batched / one-at-a-time ratio."""
+    if threads:
+        torch.set_num_threads(threads)
+    batches = parse_batches(batch_text)
+    names = list(encoders) or list(BACKBONES)
+    try:  # every name and weights file is checked before any timing starts
+        for name in names:
+            check_weights_available(name, encoder_weights)
+    except EncoderError as exc:
+        raise click.ClickException(str(exc)) from None
+    results = []
+    for name in tqdm(names, desc="bench encoders", unit="encoder", disable=as_json):
+        try:
+            size_arg = None if name == "vae" else input_size  # the VAE is 64 px by construction
+            enc = build_encoder(name, encoder_weights, device, seed, precision, size_arg)
+        except EncoderError as exc:
+            raise click.ClickException(str(exc)) from None
+        size = enc.spec.frame_size if size_arg is None else round(enc.input_size / enc.spec.crop_fraction)
+        for row in bench_encoder(enc, batches, repeats, size, seed):
+            results.append({"encoder": name, "weights": enc.weights_id["weights"],
+                            "sha256": enc.weights_id["sha256"][:12], "input_size": enc.input_size,
+                            "frame_size": size, "precision": precision,
+                            "gflops_per_image": None if enc.flops_per_image is None else enc.flops_per_image / 1e9,
+                            **row})
+        del enc
+    info = {**machine(device), "repeats": repeats}
+    if as_json:
+        click.echo(json.dumps({"machine": info, "results": results}, indent=2))
+        return
+    click.echo(" ".join(f"{k}={v}" for k, v in info.items()))
+    click.echo(f"{'encoder':<20} {'weights':<8} {'px':>7} {'GFLOPs':>7} {'batch':>5} {'ms/batch':>9} "
+               f"{'images/s':>9} {'x vs 1':>7}")
+    for r in results:
+        gflops = "-" if r["gflops_per_image"] is None else f"{r['gflops_per_image']:.2f}"
+        click.echo(f"{r['encoder']:<20} {r['weights']:<8} {r['frame_size']:>3}>{r['input_size']:<3} {gflops:>7} "
+                   f"{r['batch']:>5} {r['median_s'] * 1e3:>9.1f} {r['images_per_s']:>9.1f} {r['x_vs_1']:>7.2f}")

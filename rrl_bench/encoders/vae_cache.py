@@ -1,0 +1,80 @@
+"""Train-once cache for RRL(VAE): one entry per content hash of everything that shapes the weights.
+
+    entry = ensure_vae("adroit/door", cache_dir, VAETrainConfig(n_images=..., epochs=...),
+                       expert_episodes=demos)          # trains only if the entry is missing
+    enc = build_encoder("vae", weights=entry)        # frozen, like any other encoder
+
+An entry is a directory <cache_dir>/<key>/ with weights.pt (the ConvVAE state dict),
+meta.json (task, recipe, sizes, seed, expert source, losses, timings) and recon.png
+(originals above reconstructions, like the paper's Figure 11). It is written to a
+temporary directory and renamed into place, so a killed run leaves no half entry.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import time
+from pathlib import Path
+
+import torch
+
+import rrl_bench
+from rrl_bench.encoders import vae, vae_data
+from rrl_bench.encoders.weights import state_sha256
+
+
+def code_version() -> str:
+    """Hash of the code that collects the images and trains the VAE."""
+    digest = hashlib.sha256(rrl_bench.__version__.encode())
+    for module in (vae, vae_data):
+        digest.update(Path(module.__file__).read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cache_key(task_id: str, config: vae.VAETrainConfig, recipe: vae_data.Recipe,
+              expert_episodes: vae_data.ExpertEpisodes | None, shadow_size: int | None) -> tuple[str, dict]:
+    identity = {
+        "task": task_id, "config": config.as_dict(), "recipe": recipe.as_dict(),
+        "expert_digest": vae_data.expert_digest(expert_episodes), "image_size": vae.IMAGE_SIZE,
+        "latent_dim": vae.LATENT_DIM, "shadow_size": shadow_size, "code_version": code_version(),
+    }
+    text = json.dumps(identity, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:20], identity
+
+
+def ensure_vae(task_id: str, cache_dir: str | os.PathLike, config: vae.VAETrainConfig,
+               expert_episodes: vae_data.ExpertEpisodes | None = None,
+               recipe: vae_data.Recipe = vae_data.PAPER_RECIPE, device: str = "cpu",
+               shadow_size: int | None = None, progress: bool = True) -> Path:
+    """The cache entry for this task and settings, collecting images and training first if absent."""
+    key, identity = cache_key(task_id, config, recipe, expert_episodes, shadow_size)
+    entry = Path(cache_dir) / key
+    if (entry / "weights.pt").is_file() and (entry / "meta.json").is_file():
+        return entry
+    entry.parent.mkdir(parents=True, exist_ok=True)
+    tmp = entry.parent / f".tmp-{key}-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+
+    start = time.perf_counter()
+    frames, data_meta = vae_data.collect_images(task_id, config.n_images, config.seed, expert_episodes, recipe,
+                                                vae.IMAGE_SIZE, shadow_size, progress)
+    collected = time.perf_counter()
+    model, history = vae.train(frames, config, device, progress)
+    trained = time.perf_counter()
+    state = {k: v.cpu() for k, v in model.state_dict().items()}
+    torch.save(state, tmp / "weights.pt")
+    vae.save_recon_grid(model, frames, tmp / "recon.png")
+    meta = {
+        "key": key, **identity, "data": data_meta, "history": history, "weights_sha256": state_sha256(state),
+        "device": device, "collect_s": round(collected - start, 3), "train_s": round(trained - collected, 3),
+        "train_s_per_1k_images_per_epoch": round((trained - collected) / config.epochs / config.n_images * 1000, 3),
+    }
+    (tmp / "meta.json").write_text(json.dumps(meta, indent=2))
+    try:
+        os.replace(tmp, entry)  # atomic; fails if another process finished the same entry first
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return entry
