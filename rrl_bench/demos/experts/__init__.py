@@ -84,7 +84,8 @@ def make_expert(task_id: str, seed: int) -> Expert:
     task = get_task(task_id)  # unknown ids fail with the registry's message
     if task.family == "dmc":
         raise ExpertUnavailableError(
-            f"{task_id}: no DMC demonstrations; the paper's DMC methods (RRL-SAC, FERM, DrQ) learn without demos")
+            f"{task_id}: no DMC demonstrations; the paper's DMC methods (RAD, CURL, SAC+AE, DrQ, RRL+SAC) "
+            "learn without them")
     if task_id not in EXPERTS:
         raise ExpertUnavailableError(f"no expert registered for {task_id}; experts exist for: {', '.join(EXPERTS)}")
     return EXPERTS[task_id](task_id, int(seed))
