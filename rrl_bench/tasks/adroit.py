@@ -82,8 +82,12 @@ class AdroitSimulator:
     def get_sim_state(self) -> dict[str, np.ndarray]:
         # get_env_state returns extra keys that set_env_state rejects (hammer, relocate).
         full = self.env.get_env_state()
-        return {k: np.array(full[k], dtype=np.float64, copy=True) for k in self._state_keys}
+        state = {k: np.array(full[k], dtype=np.float64, copy=True) for k in self._state_keys}
+        # After mj_step the upstream obs reads kinematics one substep old, which a restore
+        # (mj_forward) cannot recompute: keep the observed vector so restores reproduce it.
+        state["obs"] = self.state()
+        return state
 
     def set_sim_state(self, sim_state: dict[str, np.ndarray]) -> None:
         self.env.set_env_state({k: np.asarray(sim_state[k], dtype=np.float64) for k in self._state_keys})
-        self._obs = self.env._get_obs()
+        self._obs = np.array(sim_state["obs"]) if "obs" in sim_state else self.env._get_obs()
