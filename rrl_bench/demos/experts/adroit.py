@@ -1,0 +1,24 @@
+"""Adroit experts on privileged simulator state, behind one factory.
+
+`make_adroit_expert(task_id, seed)` returns an object with `reset(env)` (call it after
+`env.reset(seed=...)`) and `act(env) -> action in [-1, 1]`. `env` is a TaskEnv made with
+`rrl_bench.make(task_id, pixels=False, ...)`; the experts read `env.sim.model/data`.
+Each expert is deterministic given (seed, env reset seed).
+"""
+from __future__ import annotations
+
+from rrl_bench.demos.experts.adroit_door import DoorExpert
+
+_EXPERTS = {"adroit/door": DoorExpert}
+# hammer, relocate and pen have no expert yet; see the module README / report.
+
+
+def supported_tasks() -> tuple[str, ...]:
+    return tuple(_EXPERTS)
+
+
+def make_adroit_expert(task_id: str, seed: int):
+    if task_id not in _EXPERTS:
+        raise NotImplementedError(
+            f"no Adroit expert for {task_id!r} yet; available: {', '.join(_EXPERTS)}")
+    return _EXPERTS[task_id](seed)

@@ -1,0 +1,55 @@
+"""The project's own Adroit experts: door succeeds, and every expert is deterministic."""
+import numpy as np
+import pytest
+
+import rrl_bench
+from rrl_bench.demos.experts.adroit import make_adroit_expert, supported_tasks
+from rrl_bench.demos.experts.bench_adroit import run_episode
+
+
+@pytest.fixture(scope="module")
+def door_env():
+    return rrl_bench.make("adroit/door", pixels=False, reward="sparse")
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_door_expert_opens_the_door(door_env, seed):
+    ok, goal_steps = run_episode(door_env, make_adroit_expert("adroit/door", seed), seed)
+    assert ok, f"door stayed shut (goal steps {goal_steps})"
+
+
+def _actions(env, task_id, seed, steps):
+    env.reset(seed=seed)
+    expert = make_adroit_expert(task_id, seed)
+    expert.reset(env)
+    out = []
+    for _ in range(steps):
+        a = expert.act(env)
+        assert a.shape == env.action_space.shape and np.all(np.abs(a) <= 1.0)
+        out.append(a)
+        env.step(a)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("task_id", supported_tasks())
+def test_expert_is_deterministic(task_id):
+    env = rrl_bench.make(task_id, pixels=False, reward="sparse")
+    first = _actions(env, task_id, 3, 120)
+    again = _actions(env, task_id, 3, 120)  # same env object, reused: no hidden state may leak
+    fresh = _actions(rrl_bench.make(task_id, pixels=False, reward="sparse"), task_id, 3, 120)
+    np.testing.assert_array_equal(first, again)
+    np.testing.assert_array_equal(first, fresh)
+    assert np.ptp(first, axis=0).max() > 0.1  # it actually moves
+
+
+def test_unknown_task_is_refused():
+    with pytest.raises(NotImplementedError, match="no Adroit expert"):
+        make_adroit_expert("adroit/unicycle", 0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task_id", supported_tasks())
+def test_expert_meets_the_success_target(task_id):
+    env = rrl_bench.make(task_id, pixels=False, reward="sparse")
+    wins = sum(run_episode(env, make_adroit_expert(task_id, s), s)[0] for s in range(20))
+    assert wins >= 16, f"{task_id}: {wins}/20"
