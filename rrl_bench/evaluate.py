@@ -33,7 +33,7 @@ def evaluate(agent, task: TaskSpec, condition: str, n_episodes: int, profile: Pr
     seeds = eval_seeds(n_episodes)
     n_envs = min(max_envs, n_episodes)
     envs = [make(task.id, condition, image_size=profile.image_size, pixels=agent.needs_pixels,
-                 horizon=profile.horizon(task.horizon)) for _ in range(n_envs)]
+                 shadow_size=profile.shadow_size, horizon=profile.horizon(task.horizon)) for _ in range(n_envs)]
     episodes, t_act, t0 = [], 0.0, time.perf_counter()
     try:
         for start in range(0, n_episodes, n_envs):

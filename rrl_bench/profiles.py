@@ -16,19 +16,22 @@ class Profile:
     image_size: int  # rendered frame size (the encoder crops and resizes from here)
     horizon_cap: int | None  # cap on episode length (None: the task's horizon)
     official: bool  # smoke numbers never pass as results (leaderboard refuses them)
+    shadow_size: int = 1024  # render quality for training and evaluation (0: shadows off)
 
     def horizon(self, task_horizon: int) -> int:
         return min(task_horizon, self.horizon_cap) if self.horizon_cap else task_horizon
 
     def describe(self) -> dict:
         return {"id": self.name, "description": self.description, "eval_episodes": self.eval_episodes,
-                "image_size": self.image_size, "horizon_cap": self.horizon_cap, "official": self.official}
+                "image_size": self.image_size, "horizon_cap": self.horizon_cap, "official": self.official,
+                "shadow_size": self.shadow_size}
 
 
 PROFILES: dict[str, Profile] = {p.name: p for p in [
-    Profile("smoke", "end-to-end plumbing check in minutes; numbers mean nothing", 2, 64, 20, False),
-    Profile("quick", "small budget that fits a 2-core machine in about 90 minutes", 10, 128, None, True),
-    Profile("paper", "the paper's budgets (Table II), 75 evaluation episodes", 75, 256, None, True),
+    Profile("smoke", "end-to-end plumbing check in minutes; numbers mean nothing", 2, 64, 20, False, 0),
+    # quick renders without shadows: on a 2-core CPU that is 2-4x cheaper per frame (README: Render quality)
+    Profile("quick", "small budget that fits a 2-core machine in about 90 minutes", 5, 128, None, True, 0),
+    Profile("paper", "the paper's budgets (Table II), 75 evaluation episodes", 75, 256, None, True, 1024),
 ]}
 
 EVAL_BASE_SEED = 1_000_003  # evaluation episodes draw their reset seeds from this stream, never from training seeds

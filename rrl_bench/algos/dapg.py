@@ -1,0 +1,285 @@
+"""BC, NPG and DAPG on state or frozen features: RRL and its state baselines.
+
+The update follows the code behind the paper (mjrl's DAPG), step by step:
+
+    pi <- behaviour cloning on the demos (MSE), log-std <- log(demo action std)
+    for k = 0 .. iterations-1:
+        paths  <- N trajectories from pi (lockstep sampler, one batched encode per step)
+        A      <- GAE(gamma, lambda) with the value baseline, whitened
+        A_all  <- 1e-2 * [A / std(A), lam_0 * lam_1^k * 1_demo]        (DAPG; NPG keeps A only)
+        g      <- grad mean(pi/pi_old * A_all) over on-policy + demo (s, a)
+        theta  <- theta + sqrt(delta / g^T F^-1 g) F^-1 g             (F from on-policy samples, CG 10)
+        V      <- fit(V, returns)                                     (after the policy update)
+"""
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+import torch
+
+from rrl_bench.agent import RunContext
+from rrl_bench.algos.baseline import ValueBaseline
+from rrl_bench.algos.bc import behaviour_clone
+from rrl_bench.algos.gae import discount_cumsum, gae
+from rrl_bench.algos.gaussian_policy import GaussianMLP
+from rrl_bench.algos.npg import npg_step, surrogate_gradient
+from rrl_bench.algos.observations import ObservationPipeline
+from rrl_bench.algos.sampler import LockstepSampler
+from rrl_bench.evaluate import episode_success
+
+
+@dataclass(frozen=True)
+class DAPGConfig:
+    iterations: int
+    trajectories: int  # per iteration
+    n_demos: int = 25
+    policy_hidden: tuple[int, ...] = (256, 256)
+    bc_epochs: int = 5
+    bc_batch: int = 32
+    bc_lr: float = 1e-3
+    vf_hidden: tuple[int, ...] = (128, 128)
+    vf_batch: int = 64
+    vf_epochs: int = 2
+    step_size: float = 0.05  # delta, the normalised NPG step
+    gamma: float = 0.995
+    gae_lambda: float = 0.97
+    lam_0: float = 0.01
+    lam_1: float = 0.95
+    cg_iters: int = 10
+    damping: float = 1e-4
+    min_log_std: float = -3.0
+    n_envs: int = 8  # lockstep envs in the sampler
+    workers: int = 0  # sampler worker processes (0: in-process)
+    checkpoint_every: int = 5
+
+    def __post_init__(self):
+        for name in ("iterations", "trajectories", "n_demos", "n_envs", "checkpoint_every"):
+            if getattr(self, name) < (0 if name == "iterations" else 1):
+                raise ValueError(f"DAPGConfig.{name} must be positive, got {getattr(self, name)}")
+
+
+# (profile, "state" | "pixels") -> config. The paper profile is Table II.
+CONFIGS: dict[tuple[str, str], DAPGConfig] = {
+    ("smoke", "state"): DAPGConfig(iterations=2, trajectories=4, n_demos=2, policy_hidden=(32, 32), n_envs=4),
+    ("smoke", "pixels"): DAPGConfig(iterations=1, trajectories=2, n_demos=1, policy_hidden=(32, 32), n_envs=2),
+    ("quick", "state"): DAPGConfig(iterations=30, trajectories=20, n_demos=25, n_envs=10),
+    ("quick", "pixels"): DAPGConfig(iterations=4, trajectories=8, n_demos=10, n_envs=8),
+    ("paper", "state"): DAPGConfig(iterations=300, trajectories=200, n_demos=25, n_envs=20),
+    ("paper", "pixels"): DAPGConfig(iterations=300, trajectories=200, n_demos=25, n_envs=20),
+}
+PAPER_OVERRIDES = {"adroit/pen": {"trajectories": 400}, "adroit/relocate": {"policy_hidden": (512, 512)}}
+
+
+def config_for(profile: str, task_id: str, pixels: bool) -> DAPGConfig:
+    cfg = CONFIGS[(profile, "pixels" if pixels else "state")]
+    if profile == "paper":
+        cfg = replace(cfg, **PAPER_OVERRIDES.get(task_id, {}))
+    return cfg
+
+
+class PolicyAgent:
+    """Deterministic (mean-action) agent for evaluation."""
+
+    def __init__(self, policy: GaussianMLP, pipeline: ObservationPipeline, extra: dict):
+        self.policy, self.pipeline, self.extra = policy, pipeline, extra
+        self.needs_pixels = pipeline.needs_pixels
+
+    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        return self.policy.act(self.pipeline(obs), rng=None)
+
+    def provenance(self) -> dict:
+        return {**self.pipeline.provenance(), **self.extra}
+
+
+def build_pipeline(ctx: RunContext) -> ObservationPipeline:
+    encoder = None
+    if "features" in ctx.method.observations:
+        from rrl_bench.encoders import build_encoder
+
+        if ctx.method.encoder == "vae":
+            from rrl_bench.algos.vae_encoder import vae_for_run
+
+            encoder = vae_for_run(ctx)
+        else:
+            encoder = build_encoder(ctx.method.encoder, weights=ctx.spec.encoder_weights, device=ctx.device,
+                                    seed=ctx.spec.seed)
+    return ObservationPipeline(ctx.method, encoder)
+
+
+def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(observations, actions) of the demos, seen through the same pipeline as the policy's own.
+
+    Pixel methods replay the recorded simulator states to frames (clean scene, the run's
+    render settings) and encode them; the features are cached in the run directory.
+    """
+    cache = ctx.train_dir / "demo_pairs.npz"
+    if cache.exists():
+        with np.load(cache) as f:
+            return f["obs"], f["actions"]
+    from rrl_bench.demos import get_demos
+    from rrl_bench.demos.replay import render_demos
+
+    demos = get_demos(ctx.task.id, n, seed=0, cache_dir=demo_cache_dir(ctx))
+    horizon = ctx.profile.horizon(ctx.task.horizon)
+    episodes = list(demos.episodes)[:n]
+    lengths = [min(ep.length, horizon) for ep in episodes]  # the last state has no action
+    actions = np.concatenate([ep.actions[:T] for ep, T in zip(episodes, lengths)]).astype(np.float32)
+    if not pipeline.needs_pixels:
+        obs = np.concatenate([pipeline({"state": ep.states[:T], "proprio": ep.proprio[:T]})
+                              for ep, T in zip(episodes, lengths)])
+    else:
+        parts = []
+        for batch in render_demos(demos, "clean", image_size=ctx.profile.image_size,
+                                  shadow_size=ctx.profile.shadow_size, episodes=list(range(len(episodes))),
+                                  verify_state=False):
+            stop = min(batch.stop, lengths[batch.episode])
+            if batch.start < stop:
+                ep = episodes[batch.episode]
+                parts.append(pipeline({"pixels": batch.frames[:stop - batch.start],
+                                       "proprio": ep.proprio[batch.start:stop]}))
+        obs = np.concatenate(parts)
+    _atomic_save_npz(cache, obs=obs, actions=actions)
+    return obs, actions
+
+
+def demo_cache_dir(ctx: RunContext):
+    return ctx.run_dir.parent.parent / "_demos"  # beside the run store, shared by every run
+
+
+def _atomic_save_npz(path, **arrays):
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez(tmp, **arrays)
+    os.replace(tmp, path)
+
+
+def _atomic_torch_save(path, obj):
+    tmp = path.with_suffix(".tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def probe_obs_dim(make_kwargs: dict, pipeline: ObservationPipeline) -> int:
+    from rrl_bench.tasks import make
+
+    env = make(**make_kwargs)
+    obs, _ = env.reset(seed=0)
+    env.close()
+    return pipeline({k: v[None] for k, v in obs.items()}).shape[1]
+
+
+def train(ctx: RunContext) -> PolicyAgent:
+    algo = ctx.method.algorithm  # "dapg" | "npg" | "bc"
+    seed = ctx.spec.seed
+    pipeline = build_pipeline(ctx)
+    cfg = config_for(ctx.profile.name, ctx.task.id, pipeline.needs_pixels)
+    horizon = ctx.profile.horizon(ctx.task.horizon)
+    make_kwargs = dict(task_id=ctx.task.id, condition=ctx.method.train_condition, image_size=ctx.profile.image_size,
+                       pixels=pipeline.needs_pixels, reward=ctx.method.reward, shadow_size=ctx.profile.shadow_size,
+                       horizon=horizon)
+    extra = {"algorithm": algo, "config": asdict(cfg)}
+    final, ckpt = ctx.train_dir / "final.pt", ctx.train_dir / "checkpoint.pt"
+
+    # 1. behaviour cloning warm start (or a resumed policy)
+    demo_obs = demo_act = None
+    if ctx.method.demos:
+        demo_obs, demo_act = demo_pairs(ctx, pipeline, cfg.n_demos)
+    obs_dim = demo_obs.shape[1] if demo_obs is not None else probe_obs_dim(make_kwargs, pipeline)
+    act_dim = int(np.prod(_action_shape(ctx.task.id)))
+    policy = GaussianMLP(obs_dim, act_dim, cfg.policy_hidden, min_log_std=cfg.min_log_std, seed=seed)
+    baseline = ValueBaseline(obs_dim, cfg.vf_hidden, batch_size=cfg.vf_batch, epochs=cfg.vf_epochs, seed=seed)
+    if final.exists():
+        state = torch.load(final, weights_only=True)
+        policy.load_state_dict(state["policy"])
+        return PolicyAgent(policy, pipeline, extra)
+    curve, start = [], 0
+    if ckpt.exists():
+        state = torch.load(ckpt, weights_only=True)
+        policy.load_state_dict(state["policy"])
+        baseline.load_state_dict(state["baseline"])
+        baseline.optim.load_state_dict(state["vf_optim"])
+        start = int(state["iteration"])
+        curve = ctx.read_curve()[: int(state["curve_len"])]
+    elif demo_obs is not None:
+        bc_stats = behaviour_clone(policy, demo_obs, demo_act, cfg.bc_epochs, cfg.bc_batch, cfg.bc_lr, seed)
+        extra["bc"] = bc_stats
+        _atomic_torch_save(ckpt, _state(policy, baseline, 0, 0))
+    iterations = 0 if algo == "bc" else cfg.iterations
+
+    # 2. natural policy gradient iterations
+    sampler = LockstepSampler(make_kwargs, cfg.n_envs, cfg.workers) if iterations else None
+    samples = int(curve[-1]["samples"]) if curve else 0
+    try:
+        for k in range(start, iterations):
+            t_iter = time.perf_counter()
+            before = sampler.times.as_dict()
+            paths = sampler.sample(cfg.trajectories, lambda x, rngs, n: _explore(policy, x, rngs), pipeline, seed, k)
+            t_update = time.perf_counter()
+            stats = dapg_update(policy, baseline, paths, cfg, k, demo_obs if algo == "dapg" else None,
+                                demo_act if algo == "dapg" else None, seed)
+            update_s = time.perf_counter() - t_update
+            samples += sum(len(p.rewards) for p in paths)
+            after = sampler.times.as_dict()
+            curve.append({
+                "iteration": k + 1, "samples": samples,
+                "success_pct": 100.0 * float(np.mean([episode_success(ctx.task, int(p.goals.sum())) for p in paths])),
+                "mean_return": float(np.mean([p.rewards.sum() for p in paths])),
+                **{key: round(after[key] - before[key], 4) for key in after},
+                "update_s": round(update_s, 4), "iteration_s": round(time.perf_counter() - t_iter, 4),
+                **{key: round(v, 6) for key, v in stats.items()},
+            })
+            ctx.write_curve(curve)
+            ctx.progress("train", k + 1, iterations)
+            if (k + 1) % cfg.checkpoint_every == 0 or k + 1 == iterations:
+                _atomic_torch_save(ckpt, _state(policy, baseline, k + 1, len(curve)))
+    finally:
+        if sampler is not None:
+            sampler.close()
+    _atomic_torch_save(final, _state(policy, baseline, iterations, len(curve)))
+    return PolicyAgent(policy, pipeline, extra)
+
+
+def _state(policy, baseline, iteration, curve_len) -> dict:
+    return {"policy": policy.state_dict(), "baseline": baseline.state_dict(), "vf_optim": baseline.optim.state_dict(),
+            "iteration": iteration, "curve_len": curve_len}
+
+
+def _explore(policy: GaussianMLP, x: np.ndarray, rngs) -> np.ndarray:
+    """Mean + per-trajectory Gaussian noise (each trajectory has its own named stream)."""
+    mu = policy.act(x[:len(rngs)], rng=None)
+    std = np.exp(policy.log_std.detach().numpy())
+    noise = np.stack([r.standard_normal(mu.shape[1]) for r in rngs]).astype(np.float32)
+    return mu + std * noise
+
+
+def _action_shape(task_id: str):
+    from rrl_bench.tasks import make
+
+    env = make(task_id, pixels=False)
+    shape = env.action_space.shape
+    env.close()
+    return shape
+
+
+def dapg_update(policy: GaussianMLP, baseline: ValueBaseline, paths, cfg: DAPGConfig, k: int,
+                demo_obs: np.ndarray | None, demo_act: np.ndarray | None, seed: int) -> dict:
+    """One DAPG (or NPG, without demos) iteration on a batch of paths; returns its statistics."""
+    returns = [discount_cumsum(p.rewards, cfg.gamma) for p in paths]
+    advs = [gae(p.rewards, baseline.predict(p.obs), p.terminated, cfg.gamma, cfg.gae_lambda) for p in paths]
+    obs = np.concatenate([p.obs for p in paths])
+    act = np.concatenate([p.actions for p in paths])
+    adv = np.concatenate(advs)
+    adv = (adv - adv.mean()) / (adv.std() + 1e-6)
+    if demo_obs is not None:
+        demo_weight = cfg.lam_0 * cfg.lam_1 ** k
+        all_obs, all_act = np.concatenate([obs, demo_obs]), np.concatenate([act, demo_act])
+        all_adv = 1e-2 * np.concatenate([adv / (adv.std() + 1e-8), demo_weight * np.ones(len(demo_obs))])
+    else:
+        demo_weight, all_obs, all_act, all_adv = 0.0, obs, act, adv
+    t = lambda a: torch.as_tensor(a, dtype=torch.float32)  # noqa: E731
+    grad = surrogate_gradient(policy, t(all_obs), t(all_act), t(all_adv))
+    step = npg_step(policy, grad, t(obs), cfg.step_size, cfg.cg_iters, cfg.damping)
+    vf = baseline.fit([p.obs for p in paths], returns, rng=np.random.default_rng([seed, k]))
+    return {"demo_weight": demo_weight, **step, **vf}
