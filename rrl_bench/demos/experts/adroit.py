@@ -10,7 +10,8 @@ from __future__ import annotations
 from rrl_bench.demos.experts.adroit_door import DoorExpert
 
 _EXPERTS = {"adroit/door": DoorExpert}
-# hammer, relocate and pen have no expert yet; see the module README / report.
+# hammer, relocate and pen have no expert yet (scripted grasping not finished); callers get
+# NotImplementedError rather than a silently failing policy.
 
 
 def supported_tasks() -> tuple[str, ...]:
