@@ -91,22 +91,23 @@ class StateRestorer:
         if missing:
             raise DemoReplayError(f"{demos.path or demos.task_id}: sim_state lacks {sorted(missing)}, "
                                   f"which {demos.task_id}'s simulator needs to restore a step")
-        self._maps = {}
+        self._maps = {}  # key -> (recorded rows, env rows) to copy
         for key, objtype in _LAYOUT_KEYS.items():
-            if key in recorded and recorded[key].shape[1] != wanted[key].shape[0]:
-                self._maps[key] = _index_map(_clean_model(demos.task_id), env.sim.model, objtype)
+            if key in recorded:
+                same = recorded[key].shape[1] == wanted[key].shape[0]
+                src = env.sim.model if same else _clean_model(demos.task_id)
+                self._maps[key] = _row_map(src, env.sim.model, objtype, identity=same)
         for key, arr in recorded.items():
             if key in wanted and key not in self._maps and arr.shape[1:] != wanted[key].shape:
                 raise DemoReplayError(f"sim_state/{key} has per-step shape {arr.shape[1:]} but this "
                                       f"environment's is {wanted[key].shape} (condition adds joints or mocap bodies?)")
 
     def restore(self, sim_state: dict[str, np.ndarray]) -> None:
-        if self._maps:
-            sim_state = dict(sim_state)
-            for key, index in self._maps.items():
-                full = getattr(self.env.sim.model, key).copy()  # the condition's own rows stay
-                full[index] = sim_state[key]
-                sim_state[key] = full
+        sim_state = dict(sim_state)
+        for key, (src, dst) in self._maps.items():
+            full = getattr(self.env.sim.model, key).copy()  # rows the condition owns keep its values
+            full[dst] = sim_state[key][src]
+            sim_state[key] = full
         self.env.sim.set_sim_state(sim_state)
 
     def check(self, state: np.ndarray, episode: int, t: int) -> None:
@@ -128,14 +129,41 @@ def _clean_model(task_id: str) -> mujoco.MjModel:
     return _layout_cache[task_id]
 
 
-def _index_map(src: mujoco.MjModel, dst: mujoco.MjModel, objtype) -> np.ndarray:
-    """dst index of every src element of `objtype`, matched by identity, for append-only edits."""
+def _row_map(src: mujoco.MjModel, dst: mujoco.MjModel, objtype, identity: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of a recorded model array to copy and where they go in `dst`.
+
+    Elements of the distractor rig are left out: the condition places them at reset, and
+    a clean recording only holds their hidden defaults. Other elements are matched by
+    identity, which survives the append-only edits conditions make.
+    """
+    rig = _rig_bodies(src)
+    owner = {mujoco.mjtObj.mjOBJ_BODY: np.arange(src.nbody), mujoco.mjtObj.mjOBJ_GEOM: src.geom_bodyid,
+             mujoco.mjtObj.mjOBJ_SITE: src.site_bodyid}[objtype]
+    rows = np.array([i for i, b in enumerate(owner) if int(b) not in rig], dtype=np.int64)
+    if identity:
+        return rows, rows
     src_keys, dst_keys = _element_keys(src, objtype), _element_keys(dst, objtype)
     where = {k: j for j, k in enumerate(dst_keys)}
-    missing = [k for k in src_keys if k not in where]
+    missing = [src_keys[i] for i in rows if src_keys[i] not in where]
     if missing:
         raise DemoReplayError(f"the condition's model lacks {len(missing)} recorded elements (first: {missing[0]})")
-    return np.array([where[k] for k in src_keys], dtype=np.int64)
+    return rows, np.array([where[src_keys[i]] for i in rows], dtype=np.int64)
+
+
+def _rig_bodies(model: mujoco.MjModel) -> set[int]:
+    """The distractor rig's body subtree (empty when the model has no rig)."""
+    try:
+        from rrl_bench.perturb.scene import RIG_BODY
+    except ImportError:
+        return set()
+    root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, RIG_BODY)
+    if root < 0:
+        return set()
+    inside = {root}
+    for b in range(root + 1, model.nbody):  # children have larger ids than their parent
+        if int(model.body_parentid[b]) in inside:
+            inside.add(b)
+    return inside
 
 
 def _element_keys(model: mujoco.MjModel, objtype) -> list:
