@@ -26,7 +26,7 @@ from rrl_bench.algos.bc import behaviour_clone
 from rrl_bench.algos.gae import discount_cumsum, gae
 from rrl_bench.algos.gaussian_policy import GaussianMLP
 from rrl_bench.algos.npg import npg_step, surrogate_gradient
-from rrl_bench.algos.observations import ObservationPipeline
+from rrl_bench.algos.observations import ObservationPipeline, build_feature_encoder
 from rrl_bench.algos.sampler import LockstepSampler
 from rrl_bench.evaluate import episode_success
 
@@ -97,15 +97,13 @@ class PolicyAgent:
 def build_pipeline(ctx: RunContext) -> ObservationPipeline:
     encoder = None
     if "features" in ctx.method.observations:
-        from rrl_bench.encoders import build_encoder
-
         if ctx.method.encoder == "vae":
             from rrl_bench.algos.vae_encoder import vae_for_run
 
             encoder = vae_for_run(ctx)
         else:
-            encoder = build_encoder(ctx.method.encoder, weights=ctx.spec.encoder_weights, device=ctx.device,
-                                    seed=ctx.spec.seed)
+            encoder = build_feature_encoder(ctx.method.encoder, ctx.spec.encoder_weights, ctx.profile.image_size,
+                                            ctx.device, ctx.spec.seed)
     return ObservationPipeline(ctx.method, encoder)
 
 

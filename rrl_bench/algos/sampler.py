@@ -114,7 +114,7 @@ class LockstepSampler:
     def sample(self, n_paths: int, policy, pipeline, seed: int, iteration: int, deterministic: bool = False
                ) -> list[Path]:
         """n_paths full episodes; policy(obs_batch, rngs or None) -> actions."""
-        before = self._env_seconds()
+        before, encode_before = self._env_seconds(), pipeline.encode_seconds
         paths: list[Path] = []
         for start in range(0, n_paths, self.n_envs):
             idx = list(range(start, min(start + self.n_envs, n_paths)))
@@ -145,7 +145,7 @@ class LockstepSampler:
         after = self._env_seconds()
         self.times.simulate += sum(a["simulate"] - b["simulate"] for a, b in zip(after, before))
         self.times.render += sum(a["render"] - b["render"] for a, b in zip(after, before))
-        self.times.encode = pipeline.encode_seconds
+        self.times.encode += pipeline.encode_seconds - encode_before
         return paths
 
     def close(self) -> None:
