@@ -43,6 +43,28 @@ def generate(task_id, n, seed, cache_dir, out, workers, max_attempts):
                f"{m['kept']}/{m['attempts']} = {m['expert_success_rate']:.0%}, {m['seconds_per_episode']:.2f} s/episode")
 
 
+@cli.command(help="Measure an expert: success rate and seconds per episode over a fixed number of episodes.")
+@click.option("--task", "task_id", required=True)
+@click.option("--episodes", type=int, default=20, show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--workers", type=int, default=1, show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="print the result as JSON")
+def measure(task_id, episodes, seed, workers, as_json):
+    import json
+
+    from rrl_bench.demos.generate import measure_expert
+
+    try:
+        r = measure_expert(task_id, episodes, seed, workers, progress=not as_json)
+    except ValueError as e:
+        _fail(e)
+    if as_json:
+        click.echo(json.dumps(r))
+    else:
+        click.echo(f"{task_id}: {r['expert']} solved {round(r['success_rate'] * episodes)}/{episodes} = "
+                   f"{r['success_rate']:.0%}, {r['seconds_per_episode']:.3f} s/episode (1 core, no rendering)")
+
+
 @cli.command("import", help="Import a Minari dataset (id, folder or main_data.hdf5) or a hand_dapg pickle.")
 @click.argument("source")
 @click.option("--task", "task_id", default=None, help="task id [default: inferred from the dataset]")

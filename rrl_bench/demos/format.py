@@ -155,6 +155,9 @@ def save_demos(ds: DemoSet, path: str | os.PathLike) -> DemoSet:
                             "metadata": json.dumps(ds.metadata), "n_episodes": len(ds.episodes)})
             for i, ep in enumerate(ds.episodes):
                 _write_episode(f.create_group(f"episode_{i:06d}"), ep)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; a demo set is not
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

@@ -127,6 +127,23 @@ def generate_demos(cfg: GenerateConfig, progress: bool = False) -> DemoSet:
     return DemoSet(cfg.task_id, task.horizon, source, tuple(kept), metadata)
 
 
+def measure_expert(task_id: str, episodes: int = 20, seed: int = 0, workers: int = 1, progress: bool = False) -> dict:
+    """Success rate and seconds per episode of the task's expert over `episodes` attempts.
+
+    Uses the same attempts (seeds) as generation, so it measures the expert get_demos runs.
+    """
+    cfg = GenerateConfig(task_id, episodes, seed, episodes, workers)
+    steps = get_task(task_id).success_steps
+    solved, seconds, goal_steps = [], [], []
+    for ep, secs in tqdm(_attempts(cfg), total=episodes, desc=f"measure {task_id}", disable=not progress):
+        solved.append(ep.solved(steps))
+        seconds.append(secs)
+        goal_steps.append(int(ep.success.sum()))
+    return {"task": task_id, "expert": make_expert(task_id, seed).name, "episodes": episodes, "seed": seed,
+            "success_rate": float(np.mean(solved)), "seconds_per_episode": float(np.mean(seconds)),
+            "goal_steps": goal_steps}
+
+
 def _attempts(cfg: GenerateConfig):
     """(episode, seconds) for attempts 0, 1, ... in order; in parallel waves if workers > 1."""
     if cfg.workers == 1:
@@ -179,5 +196,5 @@ def rollout(env, expert, seed: int, info: dict | None = None):
     return make_episode(states, proprio, actions, rewards, success, sim_states, seed=seed, info=info)
 
 
-__all__ = ["get_demos", "generate_demos", "GenerateConfig", "ExpertError", "rollout", "cache_filename", "find_cached",
+__all__ = ["get_demos", "generate_demos", "GenerateConfig", "ExpertError", "rollout", "cache_filename", "find_cached", "measure_expert",
            "default_cache_dir", "CHECKED_IN_DIR"]
