@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch
 
-from rrl_bench.encoders import ENCODERS, EncoderError, build_encoder, describe_all
+from rrl_bench.encoders import EncoderError, build_encoder, describe_all
 from rrl_bench.encoders.backbones import BACKBONES
 
 DIMS = {"resnet18": 512, "resnet34": 512, "resnet50": 2048, "mobilenet_v2": 1280, "shufflenet_v2_x1_0": 1024}
