@@ -50,4 +50,4 @@ class ObservationPipeline:
     def provenance(self) -> dict:
         if self.encoder is None:
             return {"encoder": None, "weights": None}
-        return self.encoder.describe()
+        return {**self.encoder.describe(), "flops_per_image": self.encoder.flops_per_image}
