@@ -49,6 +49,10 @@ def ensure_vae(task_id: str, cache_dir: str | os.PathLike, config: vae.VAETrainC
                recipe: vae_data.Recipe = vae_data.PAPER_RECIPE, device: str = "cpu",
                shadow_size: int | None = None, progress: bool = True) -> Path:
     """The cache entry for this task and settings, collecting images and training first if absent."""
+    if shadow_size is None:  # key on the effective value, so a changed default is a new entry
+        from rrl_bench.tasks.env import DEFAULT_SHADOW_SIZE
+
+        shadow_size = DEFAULT_SHADOW_SIZE
     key, identity = cache_key(task_id, config, recipe, expert_episodes, shadow_size)
     entry = Path(cache_dir) / key
     if (entry / "weights.pt").is_file() and (entry / "meta.json").is_file():

@@ -70,7 +70,7 @@ def test_ensure_vae_trains_once_and_loads_as_frozen_encoder(tmp_path, monkeypatc
 
     monkeypatch.setattr(vae_data, "collect_images", no_retrain)
     assert vae_cache.ensure_vae(TASK, tmp_path, config, expert_episodes=expert) == entry
-    other_key, _ = vae_cache.cache_key(TASK, config, vae_data.PAPER_RECIPE, None, None)
+    other_key, _ = vae_cache.cache_key(TASK, config, vae_data.PAPER_RECIPE, None, meta["shadow_size"])
     assert other_key != entry.name  # no expert is a different dataset
 
     enc = build_encoder("vae", weights=entry)
