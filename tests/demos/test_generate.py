@@ -99,3 +99,28 @@ def test_parallel_workers_give_the_same_set(tmp_path):
     assert [e.seed for e in one.episodes] == [e.seed for e in two.episodes]
     for a, b in zip(one.episodes, two.episodes):
         np.testing.assert_array_equal(a.actions, b.actions)
+
+
+def test_expert_without_name_or_version_gets_them_from_its_source(monkeypatch):
+    import sys
+    import types
+
+    class Bare:
+        def reset(self, env):
+            pass
+
+        def act(self, env):
+            return np.zeros(4)
+
+    monkeypatch.setitem(experts.EXPERTS, "mjrl/reacher", lambda task_id, seed: Bare())
+    a, b = experts.make_expert("mjrl/reacher", 0), experts.make_expert("mjrl/reacher", 1)
+    assert a.name.endswith("Bare") and a.version.startswith("src-") and a.version == b.version
+    fake = types.ModuleType("fake_experts")
+
+    def unfinished(task_id, seed):
+        raise NotImplementedError("no hammer expert yet")
+
+    fake.make = unfinished
+    monkeypatch.setitem(sys.modules, "fake_experts", fake)
+    with pytest.raises(ExpertUnavailableError, match="not available: no hammer expert yet"):
+        experts._lazy("fake_experts", "make")("adroit/hammer", 0)

@@ -14,15 +14,22 @@ DMC tasks have no expert: the paper's methods need no DMC demonstrations.
 """
 from __future__ import annotations
 
+import hashlib
 import importlib
+import inspect
+import sys
+from pathlib import Path
 from typing import Callable, Protocol
 
 import numpy as np
 
 
 class Expert(Protocol):
-    name: str  # recorded as the demo set's source, e.g. "metaworld.SawyerReachV3Policy"
-    version: str  # bump when behaviour changes: it is part of the demo cache key
+    # name: recorded as the demo set's source; version: part of the demo cache key, bump it
+    # when behaviour changes. Both optional: make_expert fills in the class path and a hash
+    # of the expert's source files.
+    name: str
+    version: str
 
     def reset(self, env) -> None: ...
 
@@ -62,7 +69,10 @@ def _lazy(module: str, attr: str) -> Callable[[str, int], Expert]:
             make = getattr(importlib.import_module(module), attr)
         except (ImportError, AttributeError) as e:
             raise ExpertUnavailableError(f"expert for {task_id} not available ({module}:{attr}: {e})") from None
-        return make(task_id, seed)
+        try:
+            return make(task_id, seed)
+        except NotImplementedError as e:
+            raise ExpertUnavailableError(f"expert for {task_id} not available: {e}") from None
 
     return factory
 
@@ -88,7 +98,41 @@ def make_expert(task_id: str, seed: int) -> Expert:
             "learn without them")
     if task_id not in EXPERTS:
         raise ExpertUnavailableError(f"no expert registered for {task_id}; experts exist for: {', '.join(EXPERTS)}")
-    return EXPERTS[task_id](task_id, int(seed))
+    return _identified(EXPERTS[task_id](task_id, int(seed)))
+
+
+def _identified(expert) -> Expert:
+    """Fill in `name` and `version` where an expert leaves them out.
+
+    The version goes into the demo cache key, so a missing one is a hash of the expert's
+    source (its module and the modules of its package it uses): editing the expert
+    invalidates its cached sets, adding another task's expert does not.
+    """
+    cls = type(expert)
+    if not getattr(expert, "name", None):
+        expert.name = f"{cls.__module__}.{cls.__qualname__}"
+    if not getattr(expert, "version", None):
+        expert.version = _source_version(cls)
+    return expert
+
+
+def _source_version(cls) -> str:
+    """Hash of the source of `cls`'s module and of the modules of its package it uses."""
+    package = cls.__module__.rpartition(".")[0] + "."
+    seen, todo = set(), [cls.__module__]
+    while todo:
+        name = todo.pop()
+        if name in seen or name not in sys.modules:
+            continue
+        seen.add(name)
+        for value in vars(sys.modules[name]).values():
+            dep = value.__name__ if inspect.ismodule(value) else getattr(value, "__module__", None)
+            if isinstance(dep, str) and dep.startswith(package):
+                todo.append(dep)
+    digest = hashlib.sha256()
+    for name in sorted(seen):
+        digest.update(name.encode() + Path(inspect.getfile(sys.modules[name])).read_bytes())
+    return "src-" + digest.hexdigest()[:12]
 
 
 __all__ = ["Expert", "ExpertUnavailableError", "MetaWorldExpert", "EXPERTS", "make_expert"]
