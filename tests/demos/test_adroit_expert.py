@@ -1,4 +1,4 @@
-"""The project's own Adroit experts: door succeeds, and every expert is deterministic."""
+"""The project's own Adroit experts: each succeeds on a seeded episode, and is deterministic."""
 import numpy as np
 import pytest
 
@@ -7,15 +7,11 @@ from rrl_bench.demos.experts.adroit import make_adroit_expert, supported_tasks
 from rrl_bench.demos.experts.bench_adroit import run_episode
 
 
-@pytest.fixture(scope="module")
-def door_env():
-    return rrl_bench.make("adroit/door", pixels=False, reward="sparse")
-
-
-@pytest.mark.parametrize("seed", [0, 2])
-def test_door_expert_opens_the_door(door_env, seed):
-    ok, goal_steps = run_episode(door_env, make_adroit_expert("adroit/door", seed), seed)
-    assert ok, f"door stayed shut (goal steps {goal_steps})"
+@pytest.mark.parametrize("task_id,seed", [("adroit/door", 0), ("adroit/door", 2), ("adroit/relocate", 0)])
+def test_expert_solves_a_seeded_episode(task_id, seed):
+    env = rrl_bench.make(task_id, pixels=False, reward="sparse")
+    ok, goal_steps = run_episode(env, make_adroit_expert(task_id, seed), seed)
+    assert ok, f"{task_id} seed {seed}: only {goal_steps} goal steps"
 
 
 def _actions(env, task_id, seed, steps):

@@ -8,9 +8,10 @@ Each expert is deterministic given (seed, env reset seed).
 from __future__ import annotations
 
 from rrl_bench.demos.experts.adroit_door import DoorExpert
+from rrl_bench.demos.experts.adroit_relocate import RelocateExpert
 
-_EXPERTS = {"adroit/door": DoorExpert}
-# hammer, relocate and pen have no expert yet (scripted grasping not finished); callers get
+_EXPERTS = {"adroit/door": DoorExpert, "adroit/relocate": RelocateExpert}
+# hammer and pen have no expert yet (scripted grasping not finished); callers get
 # NotImplementedError rather than a silently failing policy.
 
 

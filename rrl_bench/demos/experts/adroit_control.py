@@ -27,6 +27,11 @@ class JointServo:
         self.names = [model.joint(j).name for j in self.joint_ids]
         self.index = {name: i for i, name in enumerate(self.names)}
         self.q_range = model.jnt_range[self.joint_ids].copy()
+        # Targets a servo can hold: its ctrlrange mapped to q. For the arm this is wider than
+        # the joint range, and the excess is what holds a joint against gravity (ARTy, the
+        # vertical slide, cannot lift the arm off its bottom stop with targets inside its
+        # range: it needs ~48 N, i.e. 0.24 m of servo error).
+        self.servo_range = model.actuator_ctrlrange / self.ctrl_per_q[:, None]
 
     def idx(self, names) -> np.ndarray:
         """Actuator indices of the named joints; names missing from this model are skipped."""
@@ -36,7 +41,7 @@ class JointServo:
         return data.qpos[self.qpos_adr].copy()
 
     def action(self, q_target: np.ndarray) -> np.ndarray:
-        q = np.clip(q_target, self.q_range[:, 0], self.q_range[:, 1])
+        q = np.clip(q_target, self.servo_range[:, 0], self.servo_range[:, 1])
         return np.clip((q * self.ctrl_per_q - self.act_mean) / self.act_rng, -1.0, 1.0)
 
 
@@ -120,3 +125,76 @@ class ArmTracker:
         dofs = self.ik.dofs
         q_target[self.ik.act] = (data.qpos[self.ik.qadr] + self.kp * dq
                                  + data.qfrc_bias[dofs] / self.stiffness - self.kd * data.qvel[dofs])
+
+
+class SiteIK:
+    """Joint positions that put a site at a world point, solved to convergence on a scratch copy.
+
+    Unlike `PalmIK` (one damped step per control step, fed back through the servos), this
+    solves the kinematics offline each step, so the servo loop only has to track a joint
+    target: stepping the IK through the live arm made joints at a limit (the vertical slide
+    rests on its bottom stop) toggle between frozen and free every step and the arm
+    chattered. `cost` makes some joints dearer than others (a pitch of the whole arm tilts
+    the hand; the slides do not).
+    """
+
+    def __init__(self, model, site: str, servo: JointServo, joints, cost=None,
+                 follow=(), iters: int = 20, damping: float = 1e-4):
+        """`follow`: (joint, leader, factor) triples; joint = factor * leader, e.g. a wrist
+        that cancels an arm pitch so the palm keeps its attitude."""
+        self.model, self.servo = model, servo
+        self.site = model.site(site).id
+        self.act = servo.idx(joints)
+        self.dofs, self.qadr = servo.dof_adr[self.act], servo.qpos_adr[self.act]
+        self.lo, self.hi = servo.q_range[self.act, 0], servo.q_range[self.act, 1]
+        self.cost = np.ones(len(self.act)) if cost is None else np.asarray(cost, dtype=np.float64)
+        self.iters, self.damping = iters, damping
+        leader = {n: i for i, n in enumerate(joints)}
+        self.follow = [(servo.idx([j])[0], leader[lead], float(k)) for j, lead, k in follow]
+        self.scratch = mujoco.MjData(model)
+        self._jacp = np.zeros((3, model.nv))
+
+    def solve(self, data, target: np.ndarray, q0: np.ndarray | None = None) -> np.ndarray:
+        m, s = self.model, self.scratch
+        s.qpos[:] = data.qpos
+        q = (data.qpos[self.qadr] if q0 is None else q0).copy()
+        for _ in range(self.iters):
+            s.qpos[self.qadr] = q
+            for j, lead, k in self.follow:
+                s.qpos[self.servo.qpos_adr[j]] = k * q[lead]
+            mujoco.mj_kinematics(m, s)
+            mujoco.mj_comPos(m, s)
+            err = target - s.site_xpos[self.site]
+            if err @ err < 1e-8:
+                break
+            mujoco.mj_jacSite(m, s, self._jacp, None, self.site)
+            jac0 = self._jacp[:, self.dofs].copy()
+            for j, lead, k in self.follow:
+                jac0[:, lead] += k * self._jacp[:, self.servo.dof_adr[j]]
+            free = np.ones(len(q), dtype=bool)
+            for _ in range(3):  # joints on a stop that the step would push further drop out
+                jac = jac0 / self.cost * free
+                dq = jac.T @ np.linalg.solve(jac @ jac.T + self.damping * np.eye(3), err) / self.cost
+                stuck = ((q <= self.lo + 1e-6) & (dq < 0)) | ((q >= self.hi - 1e-6) & (dq > 0))
+                if not (stuck & free).any():
+                    break
+                free &= ~stuck
+            q = np.clip(q + dq * free, self.lo, self.hi)
+        return q
+
+
+def servo_target(model, data, servo: JointServo, act: np.ndarray, q_des: np.ndarray,
+                 gain: float = 2.0, damping: float = 0.05,
+                 qdot_des: np.ndarray | None = None) -> np.ndarray:
+    """Servo set-points that make joints `act` track `q_des` (moving at `qdot_des`).
+
+    The arm servos are soft (200 N/m against 20 N s/m of joint damping), so the set-point
+    leads the wanted position by `gain` times the error, by the gravity load over the
+    stiffness and by the force the joint damping takes at the wanted speed; `damping`
+    (times the velocity error) keeps the lead from ringing.
+    """
+    dofs, qadr = servo.dof_adr[act], servo.qpos_adr[act]
+    stiffness = -model.actuator_biasprm[act, 1]
+    v_des = np.zeros(len(act)) if qdot_des is None else qdot_des
+    return (q_des + gain * (q_des - data.qpos[qadr]) + data.qfrc_bias[dofs] / stiffness
+            + model.dof_damping[dofs] * v_des / stiffness + damping * (v_des - data.qvel[dofs]))
