@@ -66,11 +66,16 @@ class AdroitSimulator:
         self._obs, _ = self.env.reset(seed=seed)
 
     def step(self, action: np.ndarray) -> tuple[float, bool]:
-        self._obs, reward, _, _, info = self.env.step(action)
-        if self._fix is not None:
+        _, reward, _, _, info = self.env.step(action)
+        if self._fix is not None:  # same (upstream) positions as the reward it corrects
             kind, idx = self._fix
             obj = self.data.site_xpos[idx] if kind == "site" else self.data.xpos[idx]
             reward -= 0.2 * float(np.linalg.norm(self.data.site_xpos[self._palm] - obj))
+        # After mj_step, positions lag qpos by one substep; refresh them so `state`, the
+        # rendered frame and a restored demo step all describe the same instant. mj_forward
+        # does not touch qpos, qvel or the solver warm start, so dynamics are unchanged.
+        mujoco.mj_forward(self.model, self.data)
+        self._obs = self.env._get_obs()
         return float(reward), bool(info["success"])
 
     def state(self) -> np.ndarray:

@@ -63,10 +63,7 @@ def _live_pixels(task_id, steps=6):
 
 
 @pytest.mark.parametrize("task_id", [
-    "mjrl/reacher", "dmc/reacher-easy",
-    pytest.param("adroit/door", marks=pytest.mark.xfail(strict=True, reason=(
-        "upstream Adroit step() leaves data.xpos one substep stale (mj_step, no mj_forward): live frames show "
-        "the hand 2 ms behind its qpos, restored frames do not; fix: mj_forward after stepping in AdroitSimulator"))),
+    "mjrl/reacher", "dmc/reacher-easy", "adroit/door",
 ])
 def test_replayed_pixels_equal_the_live_frames(task_id):
     ds, live = _live_pixels(task_id)

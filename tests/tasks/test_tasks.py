@@ -58,7 +58,10 @@ def test_adroit_proprio_is_the_24_hand_joints():
 
 
 def test_adroit_matches_upstream_physics_and_dense_sign_fix():
-    """Our rig (added cameras) must not change dynamics; the dense reward subtracts 0.2*dist."""
+    """Our rig (added cameras) must not change dynamics; the dense reward subtracts 0.2*dist;
+    the state is upstream's observation with positions refreshed to the current qpos."""
+    import mujoco
+
     from gymnasium_robotics.envs.adroit_hand import AdroitHandDoorEnv
 
     ours = make("adroit/door", pixels=False, reward="dense")
@@ -71,10 +74,13 @@ def test_adroit_matches_upstream_physics_and_dense_sign_fix():
         a = rng.uniform(-1, 1, ours.action_space.shape)
         obs, r, *_ = ours.step(a)
         up_obs, up_r, *_ = upstream.step(a)
-        np.testing.assert_array_equal(obs["state"], up_obs)
-        palm = upstream.data.site_xpos[upstream.grasp_site_id]
-        handle = upstream.data.site_xpos[upstream.handle_site_id]
+        palm = upstream.data.site_xpos[upstream.grasp_site_id].copy()
+        handle = upstream.data.site_xpos[upstream.handle_site_id].copy()
         assert r == pytest.approx(up_r - 0.2 * np.linalg.norm(palm - handle), abs=1e-12)
+        np.testing.assert_array_equal(ours.sim.data.qpos, upstream.data.qpos)
+        np.testing.assert_array_equal(ours.sim.data.qvel, upstream.data.qvel)
+        mujoco.mj_forward(upstream.model, upstream.data)
+        np.testing.assert_array_equal(obs["state"], upstream._get_obs())
 
 
 def test_added_cameras_exist_and_paper_rigs():
