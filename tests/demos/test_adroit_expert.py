@@ -7,7 +7,7 @@ from rrl_bench.demos.experts.adroit import make_adroit_expert, supported_tasks
 from rrl_bench.demos.experts.bench_adroit import run_episode
 
 
-@pytest.mark.parametrize("task_id,seed", [("adroit/door", 0), ("adroit/door", 2), ("adroit/relocate", 0)])
+@pytest.mark.parametrize("task_id,seed", [("adroit/door", 0), ("adroit/door", 2), ("adroit/relocate", 0), ("adroit/hammer", 0)])
 def test_expert_solves_a_seeded_episode(task_id, seed):
     env = rrl_bench.make(task_id, pixels=False, reward="sparse")
     ok, goal_steps = run_episode(env, make_adroit_expert(task_id, seed), seed)

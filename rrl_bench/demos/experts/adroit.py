@@ -8,11 +8,11 @@ Each expert is deterministic given (seed, env reset seed).
 from __future__ import annotations
 
 from rrl_bench.demos.experts.adroit_door import DoorExpert
+from rrl_bench.demos.experts.adroit_hammer import HammerExpert
 from rrl_bench.demos.experts.adroit_relocate import RelocateExpert
 
-_EXPERTS = {"adroit/door": DoorExpert, "adroit/relocate": RelocateExpert}
-# hammer and pen have no expert yet (scripted grasping not finished); callers get
-# NotImplementedError rather than a silently failing policy.
+_EXPERTS = {"adroit/door": DoorExpert, "adroit/hammer": HammerExpert, "adroit/relocate": RelocateExpert}
+# pen has no expert yet; callers get NotImplementedError rather than a silently failing policy.
 
 
 def supported_tasks() -> tuple[str, ...]:

@@ -144,6 +144,7 @@ class SiteIK:
         that cancels an arm pitch so the palm keeps its attitude."""
         self.model, self.servo = model, servo
         self.site = model.site(site).id
+        self.body, self.local = None, None
         self.act = servo.idx(joints)
         self.dofs, self.qadr = servo.dof_adr[self.act], servo.qpos_adr[self.act]
         self.lo, self.hi = servo.q_range[self.act, 0], servo.q_range[self.act, 1]
@@ -153,6 +154,15 @@ class SiteIK:
         self.follow = [(servo.idx([j])[0], leader[lead], float(k)) for j, lead, k in follow]
         self.scratch = mujoco.MjData(model)
         self._jacp = np.zeros((3, model.nv))
+
+    def attach(self, body: str, local: np.ndarray) -> None:
+        """Solve for a point fixed in `body` instead of the site (e.g. a held tool's tip)."""
+        self.body, self.local = self.model.body(body).id, np.asarray(local, dtype=np.float64)
+
+    def point(self, data) -> np.ndarray:
+        if self.body is None:
+            return data.site_xpos[self.site].copy()
+        return data.xpos[self.body] + data.xmat[self.body].reshape(3, 3) @ self.local
 
     def solve(self, data, target: np.ndarray, q0: np.ndarray | None = None) -> np.ndarray:
         m, s = self.model, self.scratch
@@ -164,10 +174,14 @@ class SiteIK:
                 s.qpos[self.servo.qpos_adr[j]] = k * q[lead]
             mujoco.mj_kinematics(m, s)
             mujoco.mj_comPos(m, s)
-            err = target - s.site_xpos[self.site]
+            p = self.point(s)
+            err = target - p
             if err @ err < 1e-8:
                 break
-            mujoco.mj_jacSite(m, s, self._jacp, None, self.site)
+            if self.body is None:
+                mujoco.mj_jacSite(m, s, self._jacp, None, self.site)
+            else:
+                mujoco.mj_jac(m, s, self._jacp, None, p, self.body)
             jac0 = self._jacp[:, self.dofs].copy()
             for j, lead, k in self.follow:
                 jac0[:, lead] += k * self._jacp[:, self.servo.dof_adr[j]]
