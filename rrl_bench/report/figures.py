@@ -1,0 +1,225 @@
+"""The report's figures as PNG bytes (matplotlib, Agg backend: no display needed).
+
+learning curves per task (paper Figure 4), score and robustness per condition
+(Figure 5 centre/right), compute cost at 4M steps (Figure 5 left), suite-level IQM.
+Each function returns None when it has nothing to draw, so the report never shows an
+empty axis; the caller says in words what is missing instead.
+"""
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import dataclass
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from rrl_bench.report.aggregate import CLEAN, Aggregate, GroupKey, group_key  # noqa: E402
+from rrl_bench.report.cost import PROJECT_STEPS, RunCost  # noqa: E402
+from rrl_bench.report.load import read_curve  # noqa: E402
+
+DPI = 100
+_PHASE_ORDER = ("encode", "update", "policy", "other", "simulate", "render")
+
+
+@dataclass(frozen=True)
+class Figure:
+    id: str
+    title: str
+    caption: str
+    png: bytes
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _colours(labels) -> dict[str, tuple]:
+    cmap = plt.get_cmap("tab10")
+    return {lab: cmap(i % 10) for i, lab in enumerate(sorted(set(labels)))}
+
+
+def _grid(n: int, width: float = 4.2, height: float = 3.2, page: float = 17.0):
+    cols = max(1, min(n, 4, int(page // width)))  # as many panels per row as fit a page width
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, list(axes.flat[:n])
+
+
+def _y_label(metric: str) -> str:
+    return "success (%)" if metric == "success" else "return"
+
+
+# -- learning curves ----------------------------------------------------------------------
+def _curve_xy(rows: list[dict], metric: str):
+    xcol = next((c for c in ("env_steps", "samples") if rows and c in rows[0]), None)
+    ycols = ("success_pct", "success") if metric == "success" else ("mean_return", "return")
+    ycol = next((c for c in ycols if rows and c in rows[0]), None)
+    if not xcol or not ycol:
+        return None
+    x = np.array([r[xcol] for r in rows])
+    y = np.array([r[ycol] for r in rows])
+    ok = np.isfinite(x) & np.isfinite(y)
+    return (x[ok], y[ok]) if ok.sum() >= 1 else None
+
+
+def learning_curves(results: dict, store_root) -> Figure | None:
+    by_task: dict[str, dict[GroupKey, list]] = {}
+    metrics: dict[str, str] = {}
+    for run in results["runs"]:
+        metric = next((c["metric"] for c in run["conditions"].values()), None)
+        xy = _curve_xy(read_curve(store_root, run.get("curve")), metric) if metric else None
+        if xy is None:
+            continue
+        key = group_key(run)
+        metrics[key.task] = metric
+        by_task.setdefault(key.task, {}).setdefault(key, []).append(xy)
+    if not by_task:
+        return None
+    colours = _colours(k.method_label for g in by_task.values() for k in g)
+    fig, axes = _grid(len(by_task))
+    for ax, task in zip(axes, sorted(by_task)):
+        for key, curves in sorted(by_task[task].items()):
+            end = min(x[-1] for x, _ in curves)
+            grid = np.linspace(min(x[0] for x, _ in curves), end, 50) if end > 0 else np.array([0.0])
+            ys = np.stack([np.interp(grid, x, y) for x, y in curves])
+            c = colours[key.method_label]
+            few = max(len(x) for x, _ in curves) < 3  # a line needs points to be seen
+            ax.plot(grid, ys.mean(0), color=c, label=f"{key.method_label} (n={len(curves)})", marker="o" if few else None,
+                    markevery=[0, len(grid) - 1] if few else None)
+            if len(curves) > 1:
+                ax.fill_between(grid, ys.min(0), ys.max(0), color=c, alpha=0.2)
+        ax.set_title(task)
+        if metrics[task] == "success":
+            ax.set_ylim(-3, 103)
+        ax.set_xlabel("env steps")
+        ax.set_ylabel(_y_label(metrics[task]) + " (training rollouts)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return Figure("learning-curves", "Learning curves",
+                  "Training-rollout score against env steps per task: mean over seeds, band min to max (paper Figure 4).",
+                  _png(fig))
+
+
+# -- per-condition bars ---------------------------------------------------------------------
+def _bars(rows, title: str, fig_id: str, caption: str, zero_line: bool) -> Figure | None:
+    by_task: dict[str, list] = {}
+    for r in rows:
+        by_task.setdefault(r.key.task, []).append(r)
+    if not by_task:
+        return None
+    colours = _colours(r.key.method_label for r in rows)
+    fig, axes = _grid(len(by_task), width=max(4.2, 0.75 * len({r.condition for r in rows}) + 1.5))
+    for ax, task in zip(axes, sorted(by_task)):
+        trs = by_task[task]
+        conds = list(dict.fromkeys(r.condition for r in trs))
+        methods = sorted({r.key.method_label for r in trs})
+        width = 0.8 / len(methods)
+        for j, m in enumerate(methods):
+            mine = [r for r in trs if r.key.method_label == m]
+            xs = [conds.index(r.condition) + (j - (len(methods) - 1) / 2) * width for r in mine]
+            err = [[r.estimate.mean - r.estimate.ci_low for r in mine], [r.estimate.ci_high - r.estimate.mean for r in mine]]
+            ax.bar(xs, [r.estimate.mean for r in mine], width, yerr=err, capsize=2, color=colours[m], label=m)
+        ax.set_xticks(range(len(conds)), conds, rotation=30, ha="right", fontsize=8)
+        ax.set_title(task)
+        ax.set_ylabel(_y_label(trs[0].metric) + (" - clean" if zero_line else ""))
+        if zero_line:
+            ax.axhline(0, color="black", lw=0.8)
+            if all(r.estimate.ci_low == r.estimate.ci_high == 0 for r in trs):
+                ax.set_ylim(-10, 10)  # all zero: show a readable band rather than +-0.05
+        elif trs[0].metric == "success":
+            ax.set_ylim(0, 103)
+        ax.grid(axis="y", alpha=0.3)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=colours[m]) for m in colours]
+    fig.legend(handles, list(colours), loc="upper center", ncol=min(len(colours), 6), fontsize=8,
+               bbox_to_anchor=(0.5, 1.0), frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    return Figure(fig_id, title, caption, _png(fig))
+
+
+def condition_scores(agg: Aggregate) -> Figure | None:
+    return _bars(agg.scores, "Score per condition", "condition-scores",
+                 "Evaluation score under each condition, mean over seeds with its 95% bootstrap interval.", False)
+
+
+def robustness(agg: Aggregate) -> Figure | None:
+    return _bars(agg.robustness, "Robustness", "robustness",
+                 "Score under each condition minus the clean score (paired by seed and evaluation episode), "
+                 "with its 95% bootstrap interval; below zero is a loss (paper Figure 5 centre/right).", True)
+
+
+# -- suite-level IQM --------------------------------------------------------------------------
+def iqm(agg: Aggregate) -> Figure | None:
+    if not agg.iqm:
+        return None
+    conds = list(dict.fromkeys(r.condition for r in agg.iqm))
+    labels = sorted({_iqm_label(r) for r in agg.iqm})
+    colours = _colours(labels)
+    fig, ax = plt.subplots(figsize=(max(5.0, 1.1 * len(conds) + 2), 3.4))
+    width = 0.8 / len(labels)
+    for j, lab in enumerate(labels):
+        rows = [r for r in agg.iqm if _iqm_label(r) == lab]
+        xs = [conds.index(r.condition) + (j - (len(labels) - 1) / 2) * width for r in rows]
+        means = [r.estimate.mean for r in rows]
+        err = [[r.estimate.mean - r.estimate.ci_low for r in rows], [r.estimate.ci_high - r.estimate.mean for r in rows]]
+        ax.bar(xs, means, width, yerr=err, capsize=2, color=colours[lab], label=lab)
+    ax.set_xticks(range(len(conds)), conds, rotation=30, ha="right", fontsize=8)
+    ax.set_ylabel("IQM of normalised score")
+    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return Figure("iqm", "Suite IQM",
+                  "Interquartile mean over all task x seed scores (success/100, DMC return/1000), "
+                  "95% stratified-bootstrap interval (rliable).", _png(fig))
+
+
+def _iqm_label(r) -> str:
+    return r.method if r.weights in ("none", "imagenet") else f"{r.method} [{r.weights}]"
+
+
+# -- compute cost -------------------------------------------------------------------------------
+def compute_cost(costs: list[RunCost]) -> Figure | None:
+    by_method: dict[str, list[RunCost]] = {}
+    for c in costs:
+        if c.env_steps > 0 and c.train_phases_s:
+            label = c.method if c.weights in ("none", "imagenet") else f"{c.method} [{c.weights}]"
+            by_method.setdefault(label, []).append(c)
+    if not by_method:
+        return None
+    methods = sorted(by_method)
+    phases = [p for p in _PHASE_ORDER if any(p in c.train_phases_s for cs in by_method.values() for c in cs)]
+    phases += sorted({p for cs in by_method.values() for c in cs for p in c.train_phases_s} - set(phases))
+    cmap = plt.get_cmap("Set2")
+    fig, ax = plt.subplots(figsize=(7.5, 0.55 * len(methods) + 1.6))
+    left = np.zeros(len(methods))
+    for i, phase in enumerate(phases):
+        hours = np.array([np.mean([c.projected_s().get(phase, 0.0) for c in by_method[m]]) / 3600 for m in methods])
+        hatch = "//" if phase in ("simulate", "render") else None
+        ax.barh(methods, hours, left=left, color=cmap(i % 8), hatch=hatch, label=phase, edgecolor="white")
+        left += hours
+    ax.set_xlabel(f"hours per run at {PROJECT_STEPS / 1e6:g}M env steps (projected, linear)")
+    ax.invert_yaxis()
+    ax.grid(axis="x", alpha=0.3)
+    ax.legend(fontsize=7, ncol=3, loc="lower right")
+    fig.tight_layout()
+    return Figure("compute-cost", "Compute cost",
+                  f"Training seconds per phase, measured and projected linearly to {PROJECT_STEPS / 1e6:g}M env steps, "
+                  "mean over runs (paper Figure 5 left). Hatched phases (simulate, render) are left out of the "
+                  "paper's compute definition.", _png(fig))
+
+
+def all_figures(results: dict, store_root, agg: Aggregate, costs: list[RunCost]) -> list[Figure]:
+    made = [learning_curves(results, store_root), condition_scores(agg),
+            robustness(agg) if any(r.condition != CLEAN for r in agg.robustness) else None,
+            iqm(agg), compute_cost(costs)]
+    return [f for f in made if f is not None]

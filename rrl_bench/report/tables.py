@@ -1,0 +1,130 @@
+"""The report's tables, built once from the summary and rendered by html.py and markdown.py."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rrl_bench.report.cost import PROJECT_STEPS
+
+
+@dataclass(frozen=True)
+class Table:
+    id: str
+    title: str
+    note: str
+    header: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+
+
+def method_label(row: dict) -> str:
+    w = row["weights"]
+    return row["method"] if w in ("none", "imagenet") else f"{row['method']} [{w}]"
+
+
+def fmt(x, digits: int = 1) -> str:
+    return "-" if x is None else f"{x:.{digits}f}"
+
+
+def interval(row: dict, digits: int = 1) -> str:
+    if row["ci_over"] == "none":
+        return f"{fmt(row['mean'], digits)}"
+    return f"{fmt(row['mean'], digits)} [{fmt(row['ci_low'], digits)}, {fmt(row['ci_high'], digits)}]"
+
+
+def _by_condition(rows: list[dict], conditions: list[str], digits: int = 1) -> tuple[tuple, tuple]:
+    keyed: dict[tuple, dict[str, dict]] = {}
+    for r in rows:
+        keyed.setdefault((r["task"], method_label(r), r["metric"]), {})[r["condition"]] = r
+    conds = [c for c in conditions if any(c in v for v in keyed.values())]
+    out = []
+    for (task, label, metric), cells in keyed.items():
+        seeds = max(c["n_seeds"] for c in cells.values())
+        out.append((task, label, "success %" if metric == "success" else "return", str(seeds),
+                    *(interval(cells[c], digits) if c in cells else "-" for c in conds)))
+    return ("task", "method", "metric", "seeds", *conds), tuple(out)
+
+
+def scores_table(summary: dict) -> Table:
+    header, rows = _by_condition(summary["scores"], summary["conditions"])
+    return Table("scores", "Scores", "Mean over seeds [95% bootstrap interval]; success in % of evaluation "
+                 f"episodes, return for DMC; {summary.get('eval_episodes')} episodes per condition.", header, rows)
+
+
+def robustness_table(summary: dict) -> Table:
+    header, rows = _by_condition(summary["robustness"], summary["conditions"])
+    return Table("robustness", "Robustness (score under condition minus clean)",
+                 "Paired by training seed and evaluation episode; negative is a loss.", header, rows)
+
+
+def iqm_table(summary: dict) -> Table:
+    rows = tuple((method_label(r), r["condition"], interval(r, 3), str(len(r["tasks"])), str(r["n_seeds"]),
+                  r["ci_over"]) for r in summary["iqm"])
+    return Table("iqm", "Suite IQM (normalised score)",
+                 "Interquartile mean over task x seed scores (success/100, DMC return/1000), 95% stratified "
+                 "bootstrap (strata: tasks).", ("method", "condition", "IQM [95% CI]", "tasks", "seeds/task",
+                                               "resampled"), rows)
+
+
+def _sci(x) -> str:
+    return "-" if not x else f"{x:.3g}"
+
+
+def _mean(xs):
+    xs = [x for x in xs if x is not None]
+    return sum(xs) / len(xs) if xs else None
+
+
+def cost_table(summary: dict) -> Table:
+    groups: dict[tuple, list[dict]] = {}
+    for c in summary["cost"]:
+        groups.setdefault((c["task"], method_label(c)), []).append(c)
+    rows = []
+    for (task, label), runs in groups.items():
+        phase_names = sorted({k for c in runs for k in c["train_phases_s"]})
+        phases = {k: _mean([c["train_phases_s"].get(k, 0.0) for c in runs]) for k in phase_names}
+        shown = ", ".join(f"{k} {v:.1f}" for k, v in sorted(phases.items(), key=lambda kv: -kv[1]) if v >= 0.05)
+        stepped = [c for c in runs if c["env_steps"]]
+        h4 = _mean([c["projected_4m_learning_s"] / 3600 for c in stepped])
+        h4_all = _mean([sum(c["projected_4m_s"].values()) / 3600 for c in stepped])
+        rows.append((task, label, str(len(runs)), fmt(_mean([c["env_steps"] for c in runs]), 0),
+                     fmt(_mean([c["train_total_s"] for c in runs])), shown or "-",
+                     fmt(_mean([c["eval_s"].get("total") for c in runs])), _sci(runs[0]["flops_per_frame"]),
+                     _sci(_mean([c["total_flops"] for c in runs])), fmt(h4, 2), fmt(h4_all, 2),
+                     ", ".join(sorted({c["device"] for c in runs}))))
+    return Table("cost", "Compute cost (mean per run)",
+                 f"Seconds measured on this machine, mean over the seeds of each row (per-run values in results.json); "
+                 f"'h @{PROJECT_STEPS / 1e6:g}M' projects training linearly to {PROJECT_STEPS / 1e6:g}M env steps: "
+                 "'learning' leaves out simulate and render as the paper does, 'all' keeps them. FLOPs: one encoder "
+                 "forward pass per frame, and over training (env steps x cameras).",
+                 ("task", "method", "runs", "env steps", "train s", "train s per phase", "eval s", "FLOPs/frame",
+                  "FLOPs total", f"h @{PROJECT_STEPS / 1e6:g}M learning", f"h @{PROJECT_STEPS / 1e6:g}M all", "device"),
+                 tuple(rows))
+
+
+def provenance_rows(summary: dict) -> tuple[tuple[str, str], ...]:
+    p = summary.get("provenance") or {}
+    items = [("suite", f"{summary['suite']} ({summary['suite_id']})"), ("profile", summary["profile"]),
+             ("status", "official" if summary["official"] else "UNOFFICIAL: " + "; ".join(summary["unofficial_reasons"])),
+             ("code version", f"{p.get('code_version')} (git {p.get('git_commit') or 'unknown'})"),
+             ("encoder weights", ", ".join(summary["encoder_weights"])),
+             ("tasks", ", ".join(summary["tasks"])), ("methods", ", ".join(summary["methods"])),
+             ("seeds", ", ".join(map(str, summary["seeds"]))), ("conditions", ", ".join(summary["conditions"])),
+             ("evaluation episodes", str(summary.get("eval_episodes"))),
+             ("device", f"{p.get('device')} on host {p.get('host')}"),
+             ("software", f"python {p.get('python')}, mujoco {p.get('mujoco')}, torch {p.get('torch')}, "
+                          f"numpy {p.get('numpy')}"),
+             ("created", f"{summary.get('created')}, suite wall time {fmt(summary.get('wall_seconds'))} s")]
+    if summary["failures"]:
+        items.append(("failed runs", "; ".join(f"{k}: {v}" for k, v in summary["failures"].items())))
+    if summary["excluded"]:
+        items.append(("left out", "; ".join(summary["excluded"])))
+    return tuple(items)
+
+
+def all_tables(summary: dict) -> list[Table]:
+    tables = [scores_table(summary)]
+    if summary["robustness"]:
+        tables.append(robustness_table(summary))
+    if summary["iqm"]:
+        tables.append(iqm_table(summary))
+    tables.append(cost_table(summary))
+    return tables
