@@ -4,11 +4,14 @@ Each timed call is the whole path a sampler pays for: uint8 frames at the encode
 render size -> preprocessing -> forward -> float32 features on the host. Batch sizes
 are interleaved within each repeat (so load from other processes hits all alike) and
 the median time per batch size is reported; "x vs 1" is batched throughput over
-one-image-at-a-time throughput measured in the same command.
+one-image-at-a-time throughput measured in the same command. On a shared CPU the
+machine's load average is printed too, with images per CPU-second of this process,
+which other processes disturb less than wall time.
 """
 from __future__ import annotations
 
 import json
+import os
 import platform
 import statistics
 import time
@@ -38,16 +41,20 @@ def bench_encoder(enc, batches: list[int], repeats: int, frame_size: int, seed: 
     for b in batches:  # warm-up: kernel selection and allocator
         enc.encode(frames[:b])
     times = {b: [] for b in batches}
+    cpu = {b: [] for b in batches}
     for _ in range(repeats):
         for b in batches:
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             enc.encode(frames[:b])
             times[b].append(time.perf_counter() - start)
+            cpu[b].append(time.process_time() - start_cpu)
     one = 1 / statistics.median(times[1])
     rows = []
     for b in batches:
         median = statistics.median(times[b])
-        rows.append({"batch": b, "median_s": median, "images_per_s": b / median, "x_vs_1": b / median / one})
+        # CPU seconds of this process (all threads): less sensitive than wall time to other load.
+        rows.append({"batch": b, "median_s": median, "images_per_s": b / median, "x_vs_1": b / median / one,
+                     "cpu_s": statistics.median(cpu[b]), "images_per_cpu_s": b / statistics.median(cpu[b])})
     return rows
 
 
@@ -56,6 +63,8 @@ def machine(device: str) -> dict:
             platform.machine(), "device": device}
     if device == "cuda":
         info["gpu"] = torch.cuda.get_device_name(0)
+    if hasattr(os, "getloadavg"):  # other processes on the machine skew CPU timings: say how busy it was
+        info["load_1min"] = round(os.getloadavg()[0], 2)
     return info
 
 
@@ -98,14 +107,15 @@ def command(encoders, encoder_weights, device, batch_text, repeats, input_size, 
                             "gflops_per_image": None if enc.flops_per_image is None else enc.flops_per_image / 1e9,
                             **row})
         del enc
-    info = {**machine(device), "repeats": repeats}
+    info = {**machine(device), "repeats": repeats}  # load measured after the timings
     if as_json:
         click.echo(json.dumps({"machine": info, "results": results}, indent=2))
         return
     click.echo(" ".join(f"{k}={v}" for k, v in info.items()))
     click.echo(f"{'encoder':<20} {'weights':<8} {'px':>7} {'GFLOPs':>7} {'batch':>5} {'ms/batch':>9} "
-               f"{'images/s':>9} {'x vs 1':>7}")
+               f"{'images/s':>9} {'x vs 1':>7} {'img/cpu-s':>9}")
     for r in results:
         gflops = "-" if r["gflops_per_image"] is None else f"{r['gflops_per_image']:.2f}"
         click.echo(f"{r['encoder']:<20} {r['weights']:<8} {r['frame_size']:>3}>{r['input_size']:<3} {gflops:>7} "
-                   f"{r['batch']:>5} {r['median_s'] * 1e3:>9.1f} {r['images_per_s']:>9.1f} {r['x_vs_1']:>7.2f}")
+                   f"{r['batch']:>5} {r['median_s'] * 1e3:>9.1f} {r['images_per_s']:>9.1f} {r['x_vs_1']:>7.2f} "
+                   f"{r['images_per_cpu_s']:>9.1f}")
