@@ -9,6 +9,7 @@ is built once per worker process (`shared_encoder`) and never trained.
 from __future__ import annotations
 
 import contextlib
+import copy
 import os
 
 import numpy as np
@@ -41,13 +42,13 @@ class FrozenEncoder:
 
     @property
     def flops_per_image(self) -> int | None:
-        if self.input_size == self.spec.input_size or self.spec.source == "plugin":
+        """FLOPs per image at this encoder's input size (the registry's figure, or counted on meta tensors)."""
+        if self.input_size == self.spec.input_size:
             return self.spec.flops_per_image
         from rrl_bench.encoders.flops import count_flops
 
-        with torch.device("meta"):
-            module, batch = self.spec.factory(), torch.zeros(1, 3, self.input_size, self.input_size)
-        return count_flops(module, batch)[0]
+        module = copy.deepcopy(self.module).to("meta")
+        return count_flops(module, torch.zeros(1, 3, self.input_size, self.input_size, device="meta"))[0]
 
     def describe(self) -> dict:
         """Provenance record for results: which weights, on what, at which input size."""
