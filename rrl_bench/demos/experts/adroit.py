@@ -9,10 +9,13 @@ from __future__ import annotations
 
 from rrl_bench.demos.experts.adroit_door import DoorExpert
 from rrl_bench.demos.experts.adroit_hammer import HammerExpert
+from rrl_bench.demos.experts.adroit_pen import PenExpert
 from rrl_bench.demos.experts.adroit_relocate import RelocateExpert
 
-_EXPERTS = {"adroit/door": DoorExpert, "adroit/hammer": HammerExpert, "adroit/relocate": RelocateExpert}
-# pen has no expert yet; callers get NotImplementedError rather than a silently failing policy.
+_EXPERTS = {"adroit/door": DoorExpert, "adroit/hammer": HammerExpert, "adroit/pen": PenExpert,
+            "adroit/relocate": RelocateExpert}
+# door, hammer and relocate are scripted stage controllers (~0.2-1 s/episode); pen is a
+# sampling planner (MPPI, ~20 s/episode on 2 cores).
 
 
 def supported_tasks() -> tuple[str, ...]:
