@@ -216,3 +216,44 @@ def test_bad_resource_options_fail_before_ray_starts(tmp_path):
         run_ray([], load_suite("smoke"), RunStore(tmp_path), None, retries=-1)
     with pytest.raises(ValueError, match="--gpus-per-run"):
         run_ray([], load_suite("smoke"), RunStore(tmp_path), None, gpus_per_run=-0.5)
+
+
+@pytest.mark.slow
+def test_real_trainer_killed_mid_run_resumes_to_the_uninterrupted_result(ray_instance, tmp_path):
+    """NPG(State), quick profile (checkpoint every 5 iterations): SIGKILL the Ray worker after iteration 6.
+
+    Both executors run with 1 torch thread here (OMP_NUM_THREADS=1 from conftest, and Ray's
+    default for a 1-CPU task); with unequal thread counts float sums differ in the last digits.
+    """
+    import signal
+
+    suite = validate_suite({"name": "kill", "profile": "quick", "tasks": ["adroit/door"], "methods": ["NPG(State)"],
+                            "seeds": [0], "conditions": ["clean"], "eval_episodes": 2}, "test")
+    killed = []
+
+    def kill_after_the_first_checkpoint():
+        deadline = time.time() + 600
+        while time.time() < deadline and not killed:
+            for curve in (tmp_path / "ray").glob("_store/*/train/curve.csv"):
+                status = read_json(curve.parent.parent / "status.json")
+                if len(curve.read_text().splitlines()) - 1 >= 6 and status.get("worker_pid"):
+                    os.kill(status["worker_pid"], signal.SIGKILL)
+                    killed.append(status["worker_pid"])
+            time.sleep(0.2)
+
+    threading.Thread(target=kill_after_the_first_checkpoint, daemon=True).start()
+    remote = _results(run_suite(suite, str(tmp_path / "ray"), executor="ray", progress=False, retries=2))
+    assert killed and remote["failures"] == {}
+    local = _results(run_suite(suite, str(tmp_path / "local"), progress=False))
+    run_id = local["runs"][0]["run_id"]
+    assert read_json(tmp_path / "ray" / "_store" / run_id / "status.json")["attempts"] == 2
+
+    def curve(root):
+        text = (root / "_store" / run_id / "train" / "curve.csv").read_text().splitlines()
+        header = text[0].split(",")
+        keep = [i for i, name in enumerate(header) if not name.endswith("_s")]  # timings differ
+        return [[row.split(",")[i] for i in keep] for row in text[1:]]
+
+    assert len(curve(tmp_path / "ray")) == 30
+    assert curve(tmp_path / "ray") == curve(tmp_path / "local")
+    assert remote["runs"][0]["conditions"]["clean"]["episodes"] == local["runs"][0]["conditions"]["clean"]["episodes"]
