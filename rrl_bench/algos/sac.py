@@ -1,0 +1,355 @@
+"""SAC-family trainers on stable-baselines3: FERM, RAD, SAC+RRL, State SAC, Fixed RAD Encoder.
+
+    train(ctx) -> SacAgent
+
+The method record's `variant` option picks what differs; everything else is shared:
+  ferm       pixels + proprio, conv encoder trained by the critic, random-crop
+             augmentation, demos pre-filled into the replay buffer (tasks with an
+             expert; DMC has none), CURL warm-up of the encoder before SAC updates
+  rad        pixels, conv encoder, random-crop augmentation
+  fixed-rad  pixels through a frozen conv encoder taken from a RAD run on
+             dmc/cartpole-swingup (same seed, profile and code version; trained first if
+             missing). encoder_weights "random" freezes a random encoder instead, a path
+             loads encoder weights from a file (an `encoder.pt` of a final checkpoint).
+  features   frozen encoder features (ResNet34 by default), frame stack 3 (SAC+RRL)
+  state      the privileged state vector
+Hyperparameters per profile: rrl_bench.algos.sac_config. Checkpoints and resume:
+rrl_bench.algos.sac_checkpoint (periodic ones carry the replay buffer).
+"""
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import stable_baselines3
+import torch
+import torch._dynamo  # noqa: F401  before any simulator: loading triton after a DMC env was built segfaults
+from gymnasium import spaces
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from rrl_bench.agent import RunContext, cpu_threads
+from rrl_bench.algos import sac_demos
+from rrl_bench.algos.sac_buffer import FrameReplayBuffer
+from rrl_bench.algos.sac_checkpoint import Checkpointer
+from rrl_bench.algos.sac_config import SacConfig, config_for
+from rrl_bench.algos.sac_learner import RadSAC
+from rrl_bench.algos.sac_obs import ObservationView, SacTrainEnv
+from rrl_bench.algos.sac_policies import PixelExtractor, RadPolicy, VectorExtractor
+from rrl_bench.evaluate import episode_success
+from rrl_bench.tasks import make
+
+VARIANTS = ("ferm", "rad", "fixed-rad", "features", "state")
+FIXED_RAD_SOURCE = ("dmc/cartpole-swingup", "RAD")  # the paper's Fixed RAD Encoder is trained on cartpole
+PHASES = ("simulate", "render", "encode", "update")
+
+
+def input_kind(observations: tuple[str, ...]) -> str:
+    return "pixels" if "pixels" in observations else "features" if "features" in observations else "state"
+
+
+# -- building blocks -------------------------------------------------------------------
+def _frozen_encoder(ctx: RunContext):
+    # Sized like RRL's (DAPG) encoder for the same profile, so SAC+RRL and RRL see the same features.
+    from rrl_bench.algos.observations import build_feature_encoder
+
+    return build_feature_encoder(ctx.method.encoder, ctx.spec.encoder_weights, ctx.profile.image_size,
+                                 device=ctx.device, seed=ctx.spec.seed)
+
+
+def raw_space(ctx: RunContext) -> spaces.Dict:
+    """The TaskEnv observation space at the run's image size (vector sizes from a pixel-free env)."""
+    env = make(ctx.task.id, pixels=False)
+    raw = dict(env.observation_space.spaces)
+    env.close()
+    raw["pixels"] = spaces.Box(0, 255, (len(ctx.task.cameras), ctx.profile.image_size, ctx.profile.image_size, 3),
+                               np.uint8)
+    return spaces.Dict(raw)
+
+
+def make_view(ctx: RunContext, cfg: SacConfig, raw: spaces.Dict, encoder=None) -> ObservationView:
+    return ObservationView(ctx.method.observations, raw, cfg.frame_stack, cfg.frame_size, encoder)
+
+
+def _policy_kwargs(cfg: SacConfig, view: ObservationView, frozen: bool) -> dict:
+    kwargs = {"net_arch": list(cfg.hidden), "log_std_bounds": cfg.log_std_bounds, "n_critics": 2}
+    if view.stack_key == "pixels":
+        kwargs["features_extractor_class"] = PixelExtractor
+        kwargs["features_extractor_kwargs"] = {"crop_size": cfg.crop_size, "feature_dim": cfg.feature_dim,
+                                               "n_filters": cfg.n_filters, "n_layers": cfg.n_layers, "frozen": frozen}
+    else:
+        kwargs["features_extractor_class"] = VectorExtractor
+    return kwargs
+
+
+def _new_model(ctx: RunContext, cfg: SacConfig, variant: str, view: ObservationView, vec_env, horizon: int) -> RadSAC:
+    return RadSAC(
+        RadPolicy, vec_env, learning_rate=cfg.lr, buffer_size=cfg.buffer_size, learning_starts=cfg.learning_starts,
+        batch_size=cfg.batch_size, tau=cfg.critic_tau, gamma=cfg.gamma, train_freq=1,
+        gradient_steps=cfg.gradient_steps, ent_coef=f"auto_{cfg.init_temperature}", target_entropy="auto",
+        replay_buffer_class=FrameReplayBuffer,
+        replay_buffer_kwargs={"stack_key": view.stack_key, "frame_stack": cfg.frame_stack,
+                              "crop_size": cfg.crop_size if view.stack_key == "pixels" else None,
+                              "min_episode_length": horizon, "seed": ctx.spec.seed},
+        policy_kwargs=_policy_kwargs(cfg, view, frozen=variant == "fixed-rad"),
+        actor_update_freq=cfg.actor_update_freq, target_update_freq=cfg.target_update_freq,
+        encoder_tau=cfg.encoder_tau, alpha_lr=cfg.alpha_lr, alpha_beta=cfg.alpha_beta,
+        contrastive_steps=cfg.contrastive_steps if variant == "ferm" else 0, update_every=cfg.train_freq,
+        seed=ctx.spec.seed, device=ctx.device, verbose=0)
+
+
+@contextlib.contextmanager
+def _exclusive(train_dir: Path):
+    """One trainer per run directory (a Fixed RAD Encoder run may train its source RAD run
+    while the suite schedules that run too); the lock dies with the process."""
+    with open(train_dir / ".lock", "w") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+# -- Fixed RAD Encoder: where the frozen encoder comes from -----------------------------------
+def fixed_rad_weights(ctx: RunContext) -> tuple[dict | None, dict]:
+    """(encoder state dict or None for a random one, provenance)."""
+    weights = str(ctx.spec.encoder_weights)
+    if weights == "random":
+        return None, {"weights": "random", "seed": ctx.spec.seed}
+    if weights != "imagenet":  # a file: "imagenet" is the suites' default and means "the method's own"
+        path = Path(weights).expanduser()
+        if not path.is_file():
+            raise FileNotFoundError(f"Fixed RAD Encoder: encoder weights file {path} does not exist")
+        return torch.load(path, weights_only=True), {"weights": "file", "source": str(path)}
+    from rrl_bench.methods import get_method
+    from rrl_bench.store import RunStore
+    from rrl_bench.tasks import get_task
+
+    task_id, method_id = FIXED_RAD_SOURCE
+    store = RunStore(ctx.run_dir.parent.parent)
+    spec = replace(ctx.spec, task=task_id, method=method_id)
+    path = Checkpointer(store.run_dir(spec) / "train").latest("final")
+    if path is None:  # train the source run first, in its own run directory
+        source = RunContext(spec, get_method(method_id), get_task(task_id), ctx.profile, store.begin(spec),
+                            device=ctx.device, progress=lambda phase, d, n: ctx.progress(f"RAD source {phase}", d, n))
+        train(source)
+        if store.status(spec).get("state") != "done":
+            store.set_status(spec, "trained", note=f"trained for Fixed RAD Encoder run {ctx.spec.run_id}; "
+                                                    "not evaluated yet")
+        path = Checkpointer(store.run_dir(spec) / "train").latest("final")
+    return torch.load(path / "encoder.pt", weights_only=True), {
+        "weights": "rad", "source_run": spec.run_id, "source_task": task_id}
+
+
+def _install_encoder(model: RadSAC, state: dict | None) -> None:
+    extractor, target = model.critic.features_extractor, model.critic_target.features_extractor
+    if state is not None:
+        have = extractor.encoder.convs[0].in_channels
+        want = state["convs.0.weight"].shape[1]
+        if have != want:
+            raise ValueError(f"Fixed RAD Encoder: the source encoder takes {want} input channels, this task's "
+                             f"frame stack has {have} (different camera count or frame stack)")
+        extractor.encoder.load_state_dict(state)
+    target.encoder.load_state_dict(extractor.encoder.state_dict())
+
+
+# -- the run loop's bookkeeping ----------------------------------------------------------
+class RunCallback(BaseCallback):
+    """At episode ends: learning-curve rows and periodic checkpoints."""
+
+    def __init__(self, ctx: RunContext, cfg: SacConfig, ckpt: Checkpointer, train_env: SacTrainEnv, state: dict):
+        super().__init__()
+        self.ctx, self.cfg, self.ckpt, self.env, self.s = ctx, cfg, ckpt, train_env, state
+        self._ended = False
+
+    def _on_training_start(self) -> None:
+        self._t_wall = time.perf_counter()
+        self._last_totals = self.totals()
+
+    def totals(self) -> dict:
+        """Cumulative seconds per phase over the whole run, resumes included."""
+        live = self.env.seconds  # this process's env counters; earlier processes' are in seconds_base
+        out = {k: self.s["seconds_base"].get(k, 0.0) + live.get(k, 0.0) for k in ("simulate", "render", "encode")}
+        out["update"] = self.model.update_seconds  # saved with the model, so already cumulative
+        return out
+
+    def _on_step(self) -> bool:
+        self._ended = self._ended or bool(np.any(self.locals["dones"]))
+        return True
+
+    def _on_rollout_start(self) -> None:
+        if self._ended:
+            self._ended = False
+            self._boundary(final=False)
+
+    def _on_training_end(self) -> None:
+        self._boundary(final=True)
+
+    def _boundary(self, final: bool) -> None:
+        steps = int(self.model.num_timesteps)
+        self.s["pending"] += self.env.finished
+        self.env.finished = []
+        if self.s["pending"] and (final or steps - self.s["last_row"] >= self.cfg.log_every):
+            self._row(steps)
+        if not final and steps - self.s["last_ckpt"] >= self.cfg.checkpoint_every:
+            self.s["last_ckpt"] = steps
+            self.save_periodic()
+
+    def _row(self, steps: int) -> None:
+        eps, task = self.s["pending"], self.ctx.task
+        totals = self.totals()
+        self.s["episodes"] += len(eps)
+        row = {"env_steps": steps, "sim_steps": steps * task.action_repeat, "episodes": self.s["episodes"],
+               "return": round(float(np.mean([e["return"] for e in eps])), 6),
+               "success": (round(100.0 * float(np.mean([episode_success(task, e["goal_steps"]) for e in eps])), 3)
+                           if task.metric == "success" else ""),
+               "updates": int(self.model._n_updates)}
+        for k in PHASES:
+            row[f"{k}_s"] = round(totals[k] - self._last_totals[k], 4)
+        now = time.perf_counter()
+        row["wall_s"] = round(now - self._t_wall, 4)
+        self._t_wall, self._last_totals = now, totals
+        self.s["rows"].append(row)
+        self.s["pending"], self.s["last_row"] = [], steps
+        self.ctx.write_curve(self.s["rows"])
+        self.ctx.progress("train", steps, self.cfg.total_steps)
+
+    def save_periodic(self) -> None:
+        # The env was just reset for the next episode, which has no steps yet: a resume resets it again.
+        base = {k: v for k, v in self.totals().items() if k != "update"}
+        state = {**self.s, "episode": self.env.episode - 1, "seconds_base": base}
+        self.ckpt.save("periodic", int(self.model.num_timesteps), self.model, state, buffer=self.model.replay_buffer)
+
+
+def _fresh_state() -> dict:
+    return {"episode": 0, "episodes": 0, "rows": [], "pending": [], "last_row": 0, "last_ckpt": 0,
+            "seconds_base": {}, "demos": None, "rad_source": None}
+
+
+# -- the agent ------------------------------------------------------------------------------
+class SacAgent:
+    def __init__(self, policy, view: ObservationView, provenance: dict):
+        self.policy, self.view, self._provenance = policy, view, provenance
+        self.needs_pixels = view.needs_pixels
+        self.policy.set_training_mode(False)
+
+    def reset(self, episode_seeds: list[int]) -> None:
+        self.view.reset()  # new episodes: frame stacks start from their first frame again
+
+    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        actions, _ = self.policy.predict(self.view.observe(obs), deterministic=True)
+        return np.asarray(actions, dtype=np.float32).reshape(len(next(iter(obs.values()))), -1)
+
+    def provenance(self) -> dict:
+        return dict(self._provenance)
+
+
+def _encoder_provenance(variant: str, encoder, model: RadSAC | None, rad_source: dict | None) -> dict:
+    if variant == "features":
+        return dict(encoder.weights_id)
+    if variant == "state":
+        return {"encoder": None, "weights": None}
+    from rrl_bench.encoders.weights import state_sha256
+
+    enc = model.policy.encoder
+    prov = {"encoder": "rad-conv", "sha256": state_sha256(enc.state_dict())}
+    prov.update(rad_source or {"weights": "trained end to end (critic loss" +
+                              (" + CURL warm-up)" if variant == "ferm" else ")")})
+    return prov
+
+
+# -- entry point ----------------------------------------------------------------------------
+def train(ctx: RunContext) -> SacAgent:
+    variant = ctx.method.option("variant")
+    if variant not in VARIANTS:
+        raise ValueError(f"method {ctx.method.id!r}: option variant must be one of {VARIANTS}, got {variant!r}")
+    kind = input_kind(ctx.method.observations)
+    if (variant in ("ferm", "rad", "fixed-rad")) != (kind == "pixels"):
+        raise ValueError(f"method {ctx.method.id!r}: variant {variant!r} does not fit observations "
+                         f"{ctx.method.observations}")
+    cfg = config_for(ctx.profile.name, ctx.task, kind)
+    with _exclusive(ctx.train_dir):
+        return _train(ctx, variant, cfg)
+
+
+def _train(ctx: RunContext, variant: str, cfg: SacConfig) -> SacAgent:
+    # One thread unless the executor says otherwise: on a shared 2-core machine small SAC
+    # updates ran ~40x slower with 2 torch threads than with 1 (README: SAC baselines).
+    torch.set_num_threads(cpu_threads() if os.environ.get("RRL_BENCH_THREADS") else 1)
+    encoder = _frozen_encoder(ctx) if variant == "features" else None
+    raw = raw_space(ctx)
+    view = make_view(ctx, cfg, raw, encoder)
+    horizon = ctx.profile.horizon(ctx.task.horizon)
+    ckpt = Checkpointer(ctx.train_dir)
+    base_prov = {"algorithm": f"sac (stable-baselines3 {stable_baselines3.__version__})", "variant": variant,
+                 "frame_stack": cfg.frame_stack if view.stack_key else None, "config": cfg.as_dict()}
+
+    final = ckpt.latest("final")
+    if final is not None:
+        model = RadSAC.load(final / "model.zip", device=ctx.device, buffer_size=1)
+        state = Checkpointer.state(final)
+        prov = {**_encoder_provenance(variant, encoder, model, state.get("rad_source")), **base_prov,
+                **state["summary"]}
+        return SacAgent(model.policy, make_view(ctx, cfg, raw, encoder), prov)
+
+    periodic = ckpt.latest("periodic")
+    state = Checkpointer.state(periodic) if periodic is not None else _fresh_state()
+    rad_source = state.get("rad_source")
+    if variant == "fixed-rad" and periodic is None:  # a resumed model already holds the frozen encoder
+        rad_weights, rad_source = fixed_rad_weights(ctx)
+        state["rad_source"] = rad_source
+    task_env = make(ctx.task.id, ctx.method.train_condition, image_size=ctx.profile.image_size,
+                    pixels=view.needs_pixels, reward=ctx.method.reward, shadow_size=ctx.profile.shadow_size,
+                    horizon=horizon)
+    train_env = SacTrainEnv(task_env, view, ctx.spec.seed, episode=state["episode"])
+    vec_env = DummyVecEnv([lambda: train_env])
+    try:
+        if periodic is not None:
+            model = RadSAC.load(periodic / "model.zip", env=vec_env, device=ctx.device)
+            model.replay_buffer.load(periodic / "buffer")
+            Checkpointer.restore_rng(periodic, model)
+        else:
+            model = _new_model(ctx, cfg, variant, view, vec_env, horizon)
+            if variant == "fixed-rad":
+                _install_encoder(model, rad_weights)
+            if ctx.method.demos and ctx.task.family != "dmc":  # DMC has no expert demonstrations
+                state["demos"] = _prefill(ctx, cfg, view, model.replay_buffer, horizon, state["seconds_base"])
+        callback = RunCallback(ctx, cfg, ckpt, train_env, state)
+        model.learn(total_timesteps=cfg.total_steps - model.num_timesteps, callback=callback,
+                    reset_num_timesteps=periodic is None, log_interval=None)
+        summary = {"env_steps": int(model.num_timesteps), "updates": int(model._n_updates),
+                   "replay_buffer_bytes": model.replay_buffer.nbytes(), "demos": state["demos"],
+                   "contrastive_steps": model.contrastive_done,
+                   "contrastive_loss_first_last": _first_last(model.contrastive_losses)}
+        final_state = {**state, "summary": summary}
+        ckpt.save("final", int(model.num_timesteps), model, final_state, encoder=model.policy.encoder)
+    finally:
+        vec_env.close()
+    prov = {**_encoder_provenance(variant, encoder, model, rad_source), **base_prov, **summary}
+    return SacAgent(model.policy, make_view(ctx, cfg, raw, encoder), prov)
+
+
+def _prefill(ctx: RunContext, cfg: SacConfig, view: ObservationView, buffer, horizon: int, seconds: dict) -> dict:
+    if ctx.method.reward != "sparse" and ctx.task.family == "adroit":
+        raise ValueError(f"{ctx.method.id}: demos carry the sparse reward; reward={ctx.method.reward!r} would mix "
+                         "two rewards in one buffer")
+    t0 = time.perf_counter()
+    demos = sac_demos.load_demos(ctx, cfg.n_demos)
+    load_s = time.perf_counter() - t0
+    render = {"condition": ctx.method.train_condition, "image_size": ctx.profile.image_size,
+              "shadow_size": ctx.profile.shadow_size}
+    info = sac_demos.prefill(buffer, view, demos, horizon, render, seconds)
+    return {**info, "source": demos.source, "load_s": round(load_s, 3)}
+
+
+def _first_last(losses: list[float]) -> list[float] | None:
+    if not losses:
+        return None
+    k = max(1, len(losses) // 10)
+    return [round(float(np.mean(losses[:k])), 4), round(float(np.mean(losses[-k:])), 4)]
+
