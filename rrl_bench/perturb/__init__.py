@@ -1,51 +1,40 @@
 """Evaluation conditions: visual distractors and sensor perturbations.
 
+Ids (`rrl-bench list distractors`): clean, light-position, light-direction, object-color,
+random-object, all-visual, sensor-noise, sensor-dropout, and any preset a user adds in
+`distractors/*.toml` or $RRL_BENCH_DISTRACTORS (see presets.py). Severity: `id@easy`,
+`id@medium` (default; the paper's ranges), `id@hard`. Combinations: `a+b@hard+c`.
+
 A Condition enters a TaskEnv's life in three places:
-  edit_spec(spec, task)   once, before the model is compiled (extra lights, geom slots)
-  attach(sim, task)       once, after compilation: returns the per-env ActiveCondition
-  ActiveCondition         on_reset(rng) sets runtime model fields every episode and returns
-                          the sampled parameters; on_proprio(x, rng) corrupts proprioception
+  edit_spec(spec, task)   once, before compilation: the distractor rig (scene.py), the
+                          same for every condition, clean included, so the model's
+                          structure, and therefore its physics, never depends on it
+  attach(sim, task)       once, after compilation: the per-env ActiveCondition
+  ActiveCondition         on_reset(rng) restores the clean scene and sets this episode's
+                          runtime fields (light pos/dir, geom and material rgba, rig geom
+                          type/size/pose); returns the sampled parameters.
+                          on_proprio(x, rng) corrupts proprioception (sensor kinds only)
+
+Lights (lights.py): the scene's own lights are moved (as the paper moved Adroit's single
+light); no light is added. Colours (colors.py) respect materials. Injected objects
+(objects.py, placement.py) never collide and stay clear of everything all episode.
+Sensor kinds (sensors.py) touch only proprio.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from rrl_bench.perturb.condition import (
+    CLEAN,
+    CONDITIONS,
+    ActiveCondition,
+    Condition,
+    UnknownConditionError,
+    get_condition,
+)
+from rrl_bench.perturb.kinds import KINDS
+from rrl_bench.perturb.params import PresetError
+from rrl_bench.perturb.presets import DEFAULT_SEVERITY, SEVERITIES, load_presets
 
-import mujoco
-import numpy as np
-
-
-class ActiveCondition:
-    """A condition bound to one simulator (holds its model ids)."""
-
-    def on_reset(self, rng: np.random.Generator) -> dict:
-        return {}
-
-    def on_proprio(self, proprio: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        return proprio
-
-
-@dataclass(frozen=True)
-class Condition:
-    id: str
-    description: str = "no perturbation"
-
-    def edit_spec(self, spec: mujoco.MjSpec, task) -> None:
-        return None
-
-    def attach(self, sim, task) -> ActiveCondition:
-        return ActiveCondition()
-
-
-CONDITIONS: dict[str, Condition] = {"clean": Condition("clean", "no perturbation")}
-
-
-class UnknownConditionError(ValueError):
-    pass
-
-
-def get_condition(condition_id: str) -> Condition:
-    if condition_id not in CONDITIONS:
-        raise UnknownConditionError(
-            f"unknown condition {condition_id!r}; available: {', '.join(sorted(CONDITIONS))}"
-        )
-    return CONDITIONS[condition_id]
+__all__ = [
+    "CLEAN", "CONDITIONS", "KINDS", "SEVERITIES", "DEFAULT_SEVERITY", "ActiveCondition", "Condition",
+    "PresetError", "UnknownConditionError", "get_condition", "load_presets",
+]

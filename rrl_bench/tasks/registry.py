@@ -48,11 +48,11 @@ TASKS: dict[str, TaskSpec] = {t.id: t for t in [
     TaskSpec(
         id="mjrl/reacher", family="mjrl", description="Sawyer arm moves its end effector to a goal position",
         backend=_SAWYER.format("reach-v3"), horizon=150, cameras=("front",), added_cameras=_SAWYER_RIG,
-        metric="success", success_steps=0, color_targets=("obj",),
+        metric="success", success_steps=0, color_targets=("obj", "goal"),
         tags=("mjrl", "metaworld", "reaching", "sawyer", "demos"),
     ),
     _dmc("cartpole", "swingup", 8, "fixed", ("slider", "hinge_1"), ("cart", "pole_1"), "Swing up and balance a pole on a cart"),
-    _dmc("reacher", "easy", 4, "fixed", ("shoulder", "wrist"), ("arm", "hand", "finger"), "Two-link arm reaches a large target"),
+    _dmc("reacher", "easy", 4, "fixed", ("shoulder", "wrist"), ("arm", "hand", "finger", "target"), "Two-link arm reaches a large target"),
     _dmc("cheetah", "run", 4, "side", ("bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"),
          ("torso", "bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"), "Planar cheetah runs forward"),
     _dmc("walker", "walk", 2, "side", ("right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle"),

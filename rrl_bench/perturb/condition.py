@@ -1,0 +1,178 @@
+"""Condition ids, the registry, and the per-env ActiveCondition."""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from rrl_bench.perturb.kinds import KINDS
+from rrl_bench.perturb.params import Params
+from rrl_bench.perturb.presets import DEFAULT_SEVERITY, SEVERITIES, Preset, load_presets, resolve
+from rrl_bench.perturb.scene import Scene, add_rig
+
+
+class UnknownConditionError(ValueError):
+    """A condition id that names no condition (or combines them in a way that is not allowed)."""
+
+
+@dataclass(frozen=True)
+class Condition:
+    """An evaluation condition: zero or more perturbation kinds with their parameters.
+
+    Every condition, `clean` included, makes the same spec edit (the distractor rig), so
+    the compiled model has one structure under all of them.
+    """
+
+    id: str
+    description: str = "no perturbation"
+    components: tuple[tuple[str, Params], ...] = ()  # (kind, parameters), applied in order
+    parts: tuple[tuple[str, str], ...] = ()  # (preset id, severity) this id was built from
+
+    @property
+    def visual(self) -> bool:
+        return any(KINDS[k].visual for k, _ in self.components)
+
+    @property
+    def sensor(self) -> bool:
+        return any(not KINDS[k].visual for k, _ in self.components)
+
+    def edit_spec(self, spec: mujoco.MjSpec, task) -> None:
+        add_rig(spec)
+
+    def attach(self, sim, task) -> "ActiveCondition":
+        return ActiveCondition(self, sim, task)
+
+    def describe(self) -> dict:
+        return {
+            "id": self.id,
+            "description": self.description,
+            "kinds": [k for k, _ in self.components],
+            "severities": list(SEVERITIES),
+            "visual": self.visual,
+            "sensor": self.sensor,
+            "params": {k: p.as_dict() for k, p in self.components},
+        }
+
+
+class ActiveCondition:
+    """A condition bound to one simulator.
+
+    on_reset(rng): restores the clean scene, then each kind draws from its own child of
+    `rng` (so adding draws to one kind never shifts another's) and sets runtime model
+    fields; returns the sampled parameters, {kind: {...}} (JSON-ready).
+    on_proprio(x, rng): the sensor kinds, in order; visual kinds leave proprio alone.
+    """
+
+    def __init__(self, condition: Condition, sim, task):
+        self.condition = condition
+        self.scene = Scene(sim, task) if condition.components else None
+        self.components = [(kind, KINDS[kind].impl(params, self.scene)) for kind, params in condition.components]
+        self._sensors = [c for _, c in self.components if not c.visual]
+
+    def on_reset(self, rng: np.random.Generator) -> dict:
+        if self.scene is None:
+            return {}
+        self.scene.restore()
+        streams = rng.spawn(len(self.components))
+        return {kind: comp.apply(r) for (kind, comp), r in zip(self.components, streams)}
+
+    def on_proprio(self, proprio: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        for comp in self._sensors:
+            proprio = comp.on_proprio(proprio, rng)
+        return proprio
+
+
+CLEAN = Condition("clean", "no perturbation (the distractor rig is present, all hidden)")
+
+
+class _Registry(Mapping):
+    """Preset id -> Condition at the default severity. Loaded on first use."""
+
+    def __init__(self):
+        self._presets: dict[str, Preset] | None = None
+        self._items: dict[str, Condition] | None = None
+
+    def presets(self) -> dict[str, Preset]:
+        if self._presets is None:
+            self._presets = load_presets()
+        return self._presets
+
+    def _all(self) -> dict[str, Condition]:
+        if self._items is None:
+            items = {"clean": CLEAN}
+            for pid in self.presets():
+                items[pid] = build(((pid, DEFAULT_SEVERITY),), self.presets())
+            self._items = items
+        return self._items
+
+    def reload(self) -> None:
+        self._presets = self._items = None
+        _cache.clear()
+
+    def __getitem__(self, key):
+        return self._all()[key]
+
+    def __iter__(self):
+        return iter(self._all())
+
+    def __len__(self):
+        return len(self._all())
+
+
+CONDITIONS = _Registry()
+_cache: dict[str, Condition] = {}
+
+
+def canonical_id(parts) -> str:
+    return "+".join(pid if sev == DEFAULT_SEVERITY else f"{pid}@{sev}" for pid, sev in parts) or "clean"
+
+
+def build(parts, presets: dict[str, Preset]) -> Condition:
+    components, descs, origin = [], [], {}
+    for pid, sev in parts:
+        for kind, params, src in resolve(pid, sev, presets):
+            if kind in origin:
+                raise UnknownConditionError(
+                    f"condition {canonical_id(parts)!r} applies {kind} twice (from {origin[kind]} and {pid})")
+            origin[kind] = pid
+            components.append((kind, params))
+        descs.append(presets[pid].description + ("" if sev == DEFAULT_SEVERITY else f" [{sev}]"))
+    return Condition(canonical_id(parts), " + ".join(descs) or CLEAN.description, tuple(components), tuple(parts))
+
+
+def parse_id(condition_id: str, known) -> tuple[tuple[str, str], ...]:
+    if not isinstance(condition_id, str) or not condition_id.strip():
+        raise UnknownConditionError(f"empty condition id; available: {', '.join(known)}")
+    parts = []
+    for raw in condition_id.strip().split("+"):
+        name, _, sev = raw.strip().partition("@")
+        sev = sev or DEFAULT_SEVERITY
+        where = "" if raw.strip() == condition_id.strip() else f" in {condition_id!r}"
+        if name not in known:
+            raise UnknownConditionError(f"unknown condition {name!r}{where}; available: {', '.join(known)}")
+        if sev not in SEVERITIES:
+            raise UnknownConditionError(f"unknown severity {sev!r} in {raw.strip()!r}; use {'|'.join(SEVERITIES)}")
+        if name == "clean":
+            continue
+        if any(name == p for p, _ in parts):
+            raise UnknownConditionError(f"condition {name!r} appears twice in {condition_id!r}")
+        parts.append((name, sev))
+    return tuple(parts)
+
+
+def get_condition(condition_id: str) -> Condition:
+    """Condition for an id like `light-position`, `object-color@hard`, `all-visual+sensor-noise@easy`.
+
+    Severity: `@easy|@medium|@hard` after a name (default medium); `+` combines conditions.
+    Raises UnknownConditionError (one line) for an unknown name, severity or a bad combination,
+    and PresetError if a preset file is malformed.
+    """
+    if condition_id in _cache:
+        return _cache[condition_id]
+    presets = CONDITIONS.presets()
+    parts = parse_id(condition_id, ["clean", *presets])
+    cond = build(parts, presets) if parts else CLEAN
+    _cache[condition_id] = cond
+    return cond

@@ -1,0 +1,28 @@
+"""The perturbation kinds a preset can use: name -> (parameters, implementation)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rrl_bench.perturb.colors import ObjectColor, ObjectColorParams
+from rrl_bench.perturb.lights import LightDirection, LightDirectionParams, LightPosition, LightPositionParams
+from rrl_bench.perturb.objects import RandomObject, RandomObjectParams
+from rrl_bench.perturb.params import Params
+from rrl_bench.perturb.sensors import SensorDropout, SensorDropoutParams, SensorNoise, SensorNoiseParams
+
+
+@dataclass(frozen=True)
+class Kind:
+    name: str
+    params: type[Params]
+    impl: type
+    visual: bool
+
+
+KINDS: dict[str, Kind] = {k.name: k for k in [
+    Kind("light_position", LightPositionParams, LightPosition, True),
+    Kind("light_direction", LightDirectionParams, LightDirection, True),
+    Kind("object_color", ObjectColorParams, ObjectColor, True),
+    Kind("random_object", RandomObjectParams, RandomObject, True),
+    Kind("sensor_noise", SensorNoiseParams, SensorNoise, False),
+    Kind("sensor_dropout", SensorDropoutParams, SensorDropout, False),
+]}

@@ -1,0 +1,177 @@
+"""light-position and light-direction: move the scene's own lights, every episode.
+
+The paper's ranges are for Adroit's single spotlight at (-1, -1, 4) aimed at the table
+centre (0, 0, 0): position ~ U([-1, -1, 2], [0.5, 0.5, 5]), direction ~
+U([-0.25, -0.25, -1], [0.25, 0.25, -0.5]) (normalised). We move the existing lights, as
+the paper did, and add none (the rig has no lights, so clean renders as upstream).
+Every light of the model is perturbed, each with its own draw (Adroit and DMC have one,
+Meta-World three).
+
+Other scenes get the same ranges through the similarity that carries Adroit's light onto
+theirs: each light has an anchor (where its axis meets the ground plane z = 0 of its
+frame; the table or floor in all twelve tasks), a scale s = |light - anchor| / sqrt(18)
+and a rotation R taking Adroit's light direction onto its own. A sample q from the
+paper's box becomes anchor + s * R @ q (position) or R @ q / |q| (direction). For Adroit
+s = 1, R = I and anchor = 0, so the draws are exactly the paper's.
+
+Light modes: fixed lights are moved in their body frame (model.light_pos/light_dir);
+lights that track a body or its centre of mass (DMC cheetah, walker) keep tracking, with
+the offset moved (model.light_pos0 or light_poscom0, and light_dir0). A directional light has no position:
+light-position turns it to shine from the sampled position onto the anchor (the sun
+moved), light-direction sets its direction. A spotlight keeps its direction under
+light-position and its position under light-direction.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from rrl_bench.perturb.params import Params, PresetError, Vec3
+
+ADROIT_LIGHT_POS = np.array([-1.0, -1.0, 4.0])
+ADROIT_LIGHT_DIR = np.array([1.0, 1.0, -4.0]) / np.sqrt(18.0)
+ADROIT_LIGHT_DIST = float(np.sqrt(18.0))  # light to table centre
+
+
+@dataclass(frozen=True)
+class LightPositionParams(Params):
+    KIND = "light_position"
+    FIELDS = {
+        "low": Vec3((-1.0, -1.0, 2.0), "box corner, paper's Adroit frame (metres)"),
+        "high": Vec3((0.5, 0.5, 5.0), "box corner, paper's Adroit frame (metres)"),
+    }
+    low: tuple = FIELDS["low"].default
+    high: tuple = FIELDS["high"].default
+
+    def check(self, where):
+        if any(a > b for a, b in zip(self.low, self.high)):
+            raise PresetError(f"{where}: low {list(self.low)} exceeds high {list(self.high)}")
+
+
+@dataclass(frozen=True)
+class LightDirectionParams(Params):
+    KIND = "light_direction"
+    FIELDS = {
+        "low": Vec3((-0.25, -0.25, -1.0), "box corner of the unnormalised direction"),
+        "high": Vec3((0.25, 0.25, -0.5), "box corner of the unnormalised direction"),
+    }
+    low: tuple = FIELDS["low"].default
+    high: tuple = FIELDS["high"].default
+
+    def check(self, where):
+        if any(a > b for a, b in zip(self.low, self.high)):
+            raise PresetError(f"{where}: low {list(self.low)} exceeds high {list(self.high)}")
+        lo, hi = np.array(self.low), np.array(self.high)
+        nearest = np.clip(0.0, lo, hi)
+        if np.linalg.norm(nearest) < 0.1:
+            raise PresetError(f"{where}: the box must stay at least 0.1 away from the zero vector")
+
+
+class LightFrame:
+    """One light's similarity to the paper's Adroit light, in the frame its fields live in."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, i: int):
+        self.index = i
+        self.mode = int(model.light_mode[i])
+        self.tracking = self.mode in (mujoco.mjtCamLight.mjCAMLIGHT_TRACK, mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM)
+        self.directional = bool(model.light_directional[i])
+        # where mj_camlight reads them: TRACK adds light_pos0 to the body position,
+        # TRACKCOM adds light_poscom0 to the subtree centre of mass; both use light_dir0
+        self.pos_field = {mujoco.mjtCamLight.mjCAMLIGHT_TRACK: "light_pos0",
+                          mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM: "light_poscom0"}.get(self.mode, "light_pos")
+        self.dir_field = "light_dir0" if self.tracking else "light_dir"
+        pos = getattr(model, self.pos_field)[i].astype(np.float64)
+        direction = getattr(model, self.dir_field)[i].astype(np.float64)
+        direction /= np.linalg.norm(direction)
+        world_z = float(data.light_xpos[i][2])
+        world_dz = float(data.light_xdir[i][2])
+        if world_z > 0 and world_dz < -0.1:
+            dist = world_z / -world_dz
+        else:  # not aimed at the ground: use the distance to the model's centre
+            dist = float(np.linalg.norm(data.light_xpos[i] - model.stat.center)) or 1.0
+        self.anchor = pos + dist * direction
+        self.scale = dist / ADROIT_LIGHT_DIST
+        self.rotation = _rotation_between(ADROIT_LIGHT_DIR, direction)
+
+    def position(self, q: np.ndarray) -> np.ndarray:
+        return self.anchor + self.scale * (self.rotation @ q)
+
+    def direction(self, v: np.ndarray) -> np.ndarray:
+        v = self.rotation @ v
+        return v / np.linalg.norm(v)
+
+
+def light_frames(scene) -> list[LightFrame]:
+    m = scene.model
+    data = mujoco.MjData(m)  # private: the live data is not touched
+    data.qpos[:] = scene.data.qpos
+    data.mocap_pos[:] = scene.data.mocap_pos
+    data.mocap_quat[:] = scene.data.mocap_quat
+    mujoco.mj_kinematics(m, data)
+    mujoco.mj_comPos(m, data)
+    mujoco.mj_camlight(m, data)
+    return [LightFrame(m, data, i) for i in range(m.nlight)]
+
+
+class LightPosition:
+    visual = True
+
+    def __init__(self, params: LightPositionParams, scene):
+        self.p, self.scene = params, scene
+        self.frames = light_frames(scene)
+
+    def apply(self, rng: np.random.Generator) -> dict:
+        m = self.scene.model
+        out = []
+        for f in self.frames:
+            q = rng.uniform(self.p.low, self.p.high)
+            pos = f.position(q)
+            getattr(m, f.pos_field)[f.index] = pos
+            entry = {"light": f.index, "sample": q.tolist(), "pos": pos.tolist()}
+            if f.directional:
+                d = f.anchor - pos
+                d /= np.linalg.norm(d)
+                getattr(m, f.dir_field)[f.index] = d
+                entry["dir"] = d.tolist()
+            out.append(entry)
+        return {"lights": out}
+
+    def on_proprio(self, x, rng):
+        return x
+
+
+class LightDirection:
+    visual = True
+
+    def __init__(self, params: LightDirectionParams, scene):
+        self.p, self.scene = params, scene
+        self.frames = light_frames(scene)
+
+    def apply(self, rng: np.random.Generator) -> dict:
+        m = self.scene.model
+        out = []
+        for f in self.frames:
+            v = rng.uniform(self.p.low, self.p.high)
+            d = f.direction(v)
+            getattr(m, f.dir_field)[f.index] = d
+            out.append({"light": f.index, "sample": v.tolist(), "dir": d.tolist()})
+        return {"lights": out}
+
+    def on_proprio(self, x, rng):
+        return x
+
+
+def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector a onto unit vector b."""
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    v, c = np.cross(a, b), float(np.dot(a, b))
+    if c > 1 - 1e-12:
+        return np.eye(3)
+    if c < -1 + 1e-12:  # opposite: half a turn about any axis perpendicular to a
+        p = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        p /= np.linalg.norm(p)
+        return 2 * np.outer(p, p) - np.eye(3)
+    k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + k + k @ k / (1 + c)
