@@ -10,7 +10,8 @@ The method record's `variant` option picks what differs; everything else is shar
   fixed-rad  pixels through a frozen conv encoder taken from a RAD run on
              dmc/cartpole-swingup (same seed, profile and code version; trained first if
              missing). encoder_weights "random" freezes a random encoder instead, a path
-             loads encoder weights from a file (an `encoder.pt` of a final checkpoint).
+             loads encoder weights from a file (an `encoder.pt` of a final checkpoint);
+             suites record "none" for encoder-free methods, which means the RAD run.
   features   frozen encoder features (ResNet34 by default), frame stack 3 (SAC+RRL)
   state      the privileged state vector
 Hyperparameters per profile: rrl_bench.algos.sac_config. Checkpoints and resume:
@@ -28,7 +29,6 @@ from pathlib import Path
 import numpy as np
 import stable_baselines3
 import torch
-import torch._dynamo  # noqa: F401  before any simulator: loading triton after a DMC env was built segfaults
 from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
@@ -121,7 +121,9 @@ def fixed_rad_weights(ctx: RunContext) -> tuple[dict | None, dict]:
     weights = str(ctx.spec.encoder_weights)
     if weights == "random":
         return None, {"weights": "random", "seed": ctx.spec.seed}
-    if weights != "imagenet":  # a file: "imagenet" is the suites' default and means "the method's own"
+    # "none" (what suites record for encoder-free methods) and "imagenet" (RunSpec's default)
+    # both mean the method's own source; anything else is a file.
+    if weights not in ("none", "imagenet"):
         path = Path(weights).expanduser()
         if not path.is_file():
             raise FileNotFoundError(f"Fixed RAD Encoder: encoder weights file {path} does not exist")

@@ -30,9 +30,11 @@ CURVE_COLUMNS = ["env_steps", "sim_steps", "episodes", "return", "success", "upd
                  "simulate_s", "render_s", "encode_s", "update_s", "wall_s"]
 
 
-def _ctx(root, task: str, method: str, weights: str = "imagenet") -> RunContext:
-    # SAC+RRL runs on random ResNet weights here (no ImageNet download in CI); "imagenet" for
-    # Fixed RAD Encoder means "the encoder of the RAD run on cartpole".
+def _ctx(root, task: str, method: str) -> RunContext:
+    # As the executor expands suites: "none" for methods without a frozen encoder (for Fixed
+    # RAD Encoder: "the encoder of the RAD run on cartpole"); SAC+RRL on random ResNet
+    # weights here (no ImageNet download in CI).
+    weights = "random" if get_method(method).encoder else "none"
     spec = RunSpec(task, method, 0, "smoke", encoder_weights=weights)
     store = RunStore(root)
     return RunContext(spec, get_method(method), get_task(task), SMOKE, store.begin(spec))
@@ -60,7 +62,7 @@ CASES = [("dmc/cartpole-swingup", m) for m in ("FERM", "RAD", "SAC+RRL", "State 
 def test_method_trains_writes_curve_and_evaluates(tmp_path, cartpole_store, task, method):
     # RAD and Fixed RAD on cartpole were trained by the fixture; train() loads their final checkpoints
     root = cartpole_store if task == "dmc/cartpole-swingup" and "RAD" in method else tmp_path
-    ctx = _ctx(root, task, method, weights="random" if method == "SAC+RRL" else "imagenet")
+    ctx = _ctx(root, task, method)
     agent = sac.train(ctx)
     rows = _curve(ctx)
     assert list(rows[0]) == CURVE_COLUMNS
@@ -158,7 +160,7 @@ def test_fixed_rad_encoder_trains_source_and_stays_frozen(cartpole_store):
     ctx = _ctx(cartpole_store, "dmc/cartpole-swingup", "Fixed RAD Encoder")
     agent = sac.train(ctx)  # trained by the fixture; loaded here
     prov = agent.provenance()
-    source = RunSpec("dmc/cartpole-swingup", "RAD", 0, "smoke")
+    source = RunSpec("dmc/cartpole-swingup", "RAD", 0, "smoke", encoder_weights="none")
     assert prov["weights"] == "rad" and prov["source_run"] == source.run_id
     store = RunStore(cartpole_store)
     assert "for Fixed RAD Encoder run" in store.status(source)["note"]  # the source was trained in-process
