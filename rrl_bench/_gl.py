@@ -12,6 +12,13 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 if os.environ["MUJOCO_GL"] in ("egl", "osmesa"):
     os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 
+# torch loads triton lazily (first optimizer, torchvision.ops); loading libtriton after a
+# Mesa (llvmpipe) GL context exists segfaults the process, so load it first (~0.1 s).
+try:
+    import triton._C.libtriton  # noqa: F401
+except ImportError:
+    pass
+
 
 class RenderBackendError(RuntimeError):
     """No OpenGL backend can render."""
