@@ -109,7 +109,7 @@ def list_(what, as_json):
     """List the registries."""
     from rrl_bench import registries
 
-    items = registries.describe(what)
+    items = _or_fail(lambda: registries.describe(what))  # e.g. a malformed user preset
     if as_json:
         click.echo(json.dumps(items, indent=2))
         return

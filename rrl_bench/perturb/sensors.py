@@ -22,7 +22,7 @@ from rrl_bench.perturb.params import Choices, Count, Interval, Number, Params
 
 DROPOUT_MODES = ("hold", "zero")
 # where each simulator family keeps the qpos addresses behind proprio (public name first)
-_PROPRIO_ATTRS = ("proprio_qposadr", "_hand_qpos", "_arm_qpos", "_proprio_qpos")
+_PROPRIO_ATTRS = ("proprio_qposadr",)
 
 
 def proprio_joints(sim) -> np.ndarray:

@@ -52,8 +52,8 @@ class AdroitSimulator:
         self.action_space = self.env.action_space
         self.state_dim = self.env.observation_space.shape[0]
         joints = [self.model.joint(i) for i in range(self.model.njnt)]
-        self._hand_qpos = np.array([j.qposadr[0] for j in joints if _HAND_JOINT.match(j.name)])
-        self.proprio_dim = len(self._hand_qpos)
+        self.proprio_qposadr = np.array([j.qposadr[0] for j in joints if _HAND_JOINT.match(j.name)])
+        self.proprio_dim = len(self.proprio_qposadr)
         self._palm = self.model.site("S_grasp").id
         self._fix = None
         if reward == "dense" and name in _DENSE_FIX:
@@ -82,7 +82,7 @@ class AdroitSimulator:
         return np.asarray(self._obs, dtype=np.float64).copy()
 
     def proprio(self) -> np.ndarray:
-        return self.data.qpos[self._hand_qpos].astype(np.float32)
+        return self.data.qpos[self.proprio_qposadr].astype(np.float32)
 
     def get_sim_state(self) -> dict[str, np.ndarray]:
         # get_env_state returns extra keys that set_env_state rejects (hammer, relocate).

@@ -26,8 +26,8 @@ class DMCSimulator:
         self.action_repeat = action_repeat
         spec = self.env.action_spec()
         self.action_space = spaces.Box(spec.minimum.astype(np.float32), spec.maximum.astype(np.float32))
-        self._proprio_qpos = np.array([self.model.joint(n).qposadr[0] for n in proprio_joints])
-        self.proprio_dim = len(self._proprio_qpos)
+        self.proprio_qposadr = np.array([self.model.joint(n).qposadr[0] for n in proprio_joints])
+        self.proprio_dim = len(self.proprio_qposadr)
         self._obs = None
         self.reset(0)
         self.state_dim = self.state().shape[0]
@@ -50,7 +50,7 @@ class DMCSimulator:
         return np.concatenate([np.asarray(v, dtype=np.float64).ravel() for v in self._obs.values()])
 
     def proprio(self) -> np.ndarray:
-        return self.data.qpos[self._proprio_qpos].astype(np.float32)
+        return self.data.qpos[self.proprio_qposadr].astype(np.float32)
 
     def get_sim_state(self) -> dict[str, np.ndarray]:
         return {

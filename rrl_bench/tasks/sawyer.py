@@ -26,8 +26,8 @@ class SawyerSimulator:
         self.model, self.data = env.model, env.data
         self.action_space = env.action_space
         self.state_dim = env.sawyer_observation_space.shape[0]
-        self._arm_qpos = np.array([self.model.joint(n).qposadr[0] for n in _ARM_JOINTS])
-        self.proprio_dim = len(self._arm_qpos)
+        self.proprio_qposadr = np.array([self.model.joint(n).qposadr[0] for n in _ARM_JOINTS])
+        self.proprio_dim = len(self.proprio_qposadr)
         self._obs = None
 
     def reset(self, seed: int) -> None:
@@ -42,7 +42,7 @@ class SawyerSimulator:
         return np.asarray(self._obs, dtype=np.float64).copy()
 
     def proprio(self) -> np.ndarray:
-        return self.data.qpos[self._arm_qpos].astype(np.float32)
+        return self.data.qpos[self.proprio_qposadr].astype(np.float32)
 
     def get_sim_state(self) -> dict[str, np.ndarray]:
         e = self.env

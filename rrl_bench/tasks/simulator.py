@@ -23,6 +23,7 @@ class Simulator(Protocol):
     action_space: spaces.Box
     state_dim: int
     proprio_dim: int
+    proprio_qposadr: np.ndarray  # qpos addresses of the joint encoders that make up `proprio`
 
     def reset(self, seed: int) -> None: ...
 

@@ -26,7 +26,7 @@ class TaskSpec:
     success_steps: int | None = None  # episode succeeds when goal steps > this
     action_repeat: int = 1
     added_cameras: tuple[CameraSpec, ...] = ()  # cameras missing upstream, added via MjSpec
-    color_targets: tuple[str, ...] = ()  # body names whose geoms carry the task objects' colour
+    color_targets: tuple[str, ...] = ()  # bodies, geoms or sites whose colour object-color changes
     proprio_joints: tuple[str, ...] = ()  # explicit joint list (DMC); families may derive it
     tags: tuple[str, ...] = field(default=())
 
