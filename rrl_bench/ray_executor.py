@@ -124,10 +124,8 @@ def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store
         out["error"] = f"{type(exc).__name__}: {exc}"
         out["traceback"] = traceback.format_exc(limit=8)
     out["status"] = read_json(run_dir / "status.json")
-    for path in sorted(p for p in run_dir.rglob("*") if p.is_file() and not p.name.startswith(".")):
+    for path in _result_files(run_dir):
         rel = path.relative_to(run_dir).as_posix()
-        if rel.startswith("train/") or rel in _DRIVER_FILES:
-            continue
         text = path.read_text()
         if done_files.get(rel) != text:
             out["files"][rel] = text
@@ -137,6 +135,16 @@ def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store
         _reset_scratch(run_dir, keep_train=False)
         shutil.rmtree(scratch, ignore_errors=True)
     return out
+
+
+def _result_files(run_dir: Path) -> list[Path]:
+    """Files of a run directory that the driver writes: all but train/, spec.json, status.json and temp files."""
+    files = []
+    for child in run_dir.iterdir():
+        if child.name == "train" or child.name in _DRIVER_FILES:
+            continue
+        files.extend([child] if child.is_file() else [p for p in child.rglob("*") if p.is_file()])
+    return sorted(p for p in files if not p.name.startswith("."))
 
 
 def _reset_scratch(run_dir: Path, keep_train: bool) -> None:
@@ -162,8 +170,9 @@ def _safe_rel(rel: str) -> str:
 class _Driver:
     """Submits tasks, writes what comes back, keeps status.json truthful."""
 
-    def __init__(self, ray, suite: Suite, store: RunStore, board, sink):
+    def __init__(self, ray, suite: Suite, store: RunStore, board, sink, retries: int):
         self.ray, self.suite, self.store, self.board, self.sink = ray, suite, store, board, sink
+        self.retries = retries
         self.conditions = list(suite.conditions)
         self.failures: dict[str, str] = {}
         self.pending: dict = {}  # ObjectRef -> RunSpec
@@ -182,7 +191,15 @@ class _Driver:
         self.pending[ref] = spec
 
     def poll(self) -> None:
-        latest, starts = self.ray.get(self.sink.drain.remote())
+        if self.sink is None:
+            return
+        try:
+            latest, starts = self.ray.get(self.sink.drain.remote(), timeout=30)
+        except self.ray.exceptions.RayError as exc:  # progress is a convenience: lose it, keep the runs
+            print(f"warning: progress actor lost ({type(exc).__name__}); continuing without progress",
+                  file=sys.stderr)
+            self.sink = None
+            return
         live = {s.run_id: s for s in self.pending.values()}
         for run_id, seen in starts.items():
             if run_id in live:
@@ -200,7 +217,7 @@ class _Driver:
             result = self.ray.get(ref)
         except self.ray.exceptions.RayError as exc:  # worker died past its retries, node lost, ...
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-            result = {"error": f"{type(exc).__name__}: {first}", "files": {}, "status": {}}
+            result = {"error": f"{type(exc).__name__}: {first} (retries: {self.retries})", "files": {}, "status": {}}
         for rel, text in result["files"].items():
             atomic_write_text(self.store.run_dir(spec) / _safe_rel(rel), text)
         where = {k: result[k] for k in ("node", "worker_pid", "shared") if k in result}
@@ -251,7 +268,7 @@ def run_ray(todo: list[RunSpec], suite: Suite, store: RunStore, board, address: 
                    "retry_exceptions": False}
         device = "cuda" if gpus_per_run > 0 else "cpu"
         threads = max(1, int(round(cpus_per_run)))
-        driver = _Driver(ray, suite, store, board, sink)
+        driver = _Driver(ray, suite, store, board, sink, retries)
         for spec in todo:
             driver.submit(remote, spec, options, device, threads)
         while driver.pending:
@@ -266,6 +283,9 @@ def run_ray(todo: list[RunSpec], suite: Suite, store: RunStore, board, address: 
         raise
     finally:
         if sink is not None:
-            ray.kill(sink)
+            try:
+                ray.kill(sink)
+            except Exception:  # already gone with its node
+                pass
         if started_here:
             ray.shutdown()

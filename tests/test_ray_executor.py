@@ -26,7 +26,8 @@ def ray_instance():
     old_path = os.environ.get("PYTHONPATH")
     os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (TESTS_DIR, old_path) if p)
     ray_test_methods.register()
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
+    # address="local": a fresh instance, even if someone ran `ray start` on this machine
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False,
              runtime_env={"worker_process_setup_hook": "ray_test_methods.register"})
     try:
         yield ray
@@ -117,9 +118,16 @@ def test_ctrl_c_leaves_the_store_consistent_and_a_rerun_continues(ray_instance, 
             time.sleep(0.05)
         _thread.interrupt_main()
 
+    import signal
+
+    # a background job inherits SIGINT ignored, and then interrupt_main() would do nothing
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     threading.Thread(target=interrupt_when_training, daemon=True).start()
-    with pytest.raises(KeyboardInterrupt):
-        run_suite(suite, str(tmp_path), executor="ray", progress=False)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_suite(suite, str(tmp_path), executor="ray", progress=False)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert pid_files, "the run never started training"
     train_dir = pid_files[0].parent
     status = read_json(train_dir.parent / "status.json")
