@@ -257,7 +257,8 @@ def run_ray(todo: list[RunSpec], suite: Suite, store: RunStore, board, address: 
         return {}
     started_here = not ray.is_initialized()
     if started_here:
-        # no address: a local instance on this machine; "auto" or ray://host:10001 joins a cluster
+        # no address: Ray joins a `ray start` cluster on this machine if there is one, else starts a
+        # local instance; "auto", host:port or ray://host:10001 joins that cluster
         ray.init(address=address) if address else ray.init(include_dashboard=False)
     driver = sink = None
     try:

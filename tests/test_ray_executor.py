@@ -210,7 +210,8 @@ def test_without_ray_the_cli_says_how_to_install_it(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now raises ImportError
     out = CliRunner().invoke(main, ["run", "--suite", "smoke", "--executor", "ray", "--store", str(tmp_path)])
     assert out.exit_code != 0
-    assert out.output.strip() == f"Error: {INSTALL_HINT}" == "Error: --executor ray needs Ray: pip install 'rrl-bench[ray]'"
+    assert out.output.strip() == "Error: --executor ray needs Ray: pip install 'rrl-bench[ray]'"
+    assert INSTALL_HINT in out.output, "preflight and the executor say the same line"
     assert not list(tmp_path.iterdir()), "nothing ran"
     with pytest.raises(ValueError, match=r"pip install 'rrl-bench\[ray\]'"):
         run_ray([], load_suite("smoke"), RunStore(tmp_path), None)
