@@ -123,14 +123,18 @@ def bench():
     """Measure the expensive parts (render, encode, sample) as ratios within one command."""
 
 
+class InputError(click.ClickException):
+    """Bad input (a suite, a preset, missing weights): one line, exit code 2, no work done."""
+
+    exit_code = 2
+
+
 def _or_fail(fn):
     """Turn a validation error into one line on stderr and exit code 2."""
     try:
         return fn()
-    except ValueError as exc:
-        raise click.ClickException(str(exc).splitlines()[0]) from None
-    except RuntimeError as exc:  # e.g. no GL backend
-        raise click.ClickException(str(exc).splitlines()[0]) from None
+    except (ValueError, RuntimeError) as exc:  # RuntimeError: e.g. no GL backend
+        raise InputError(str(exc).splitlines()[0]) from None
 
 
 def entry():

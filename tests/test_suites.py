@@ -59,7 +59,7 @@ def test_cli_rejects_bad_suite_with_exit_code_and_no_work(tmp_path):
     store = tmp_path / "store"
     out = subprocess.run([sys.executable, "-m", "rrl_bench.cli", "run", "--suite", str(path), "--store", str(store)],
                          capture_output=True, text=True, timeout=120)
-    assert out.returncode != 0
+    assert out.returncode == 2
     assert out.stderr.strip().splitlines()[-1].startswith("Error: ")
     assert "field 'tasks': unknown value 'nope/x'" in out.stderr
     assert not store.exists(), "validation must happen before any work"
