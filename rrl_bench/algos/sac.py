@@ -170,13 +170,14 @@ class RunCallback(BaseCallback):
         self._ended = False
 
     def _on_training_start(self) -> None:
-        self._t_wall = time.perf_counter()
-        self._last_totals = self.totals()
+        self._t0 = time.perf_counter()
 
     def totals(self) -> dict:
-        """Cumulative seconds per phase over the whole run, resumes included."""
-        live = self.env.seconds  # this process's env counters; earlier processes' are in seconds_base
-        out = {k: self.s["seconds_base"].get(k, 0.0) + live.get(k, 0.0) for k in ("simulate", "render", "encode")}
+        """Cumulative seconds per phase (and wall) over the whole run, resumes and demo replay
+        included; rows report the difference to the previous row's totals."""
+        live = {**self.env.seconds, "wall": time.perf_counter() - self._t0}  # this process only
+        base = self.s["seconds_base"]  # earlier processes, and the demo pre-fill
+        out = {k: base.get(k, 0.0) + live.get(k, 0.0) for k in ("simulate", "render", "encode", "wall")}
         out["update"] = self.model.update_seconds  # saved with the model, so already cumulative
         return out
 
@@ -211,11 +212,9 @@ class RunCallback(BaseCallback):
                "success": (round(100.0 * float(np.mean([episode_success(task, e["goal_steps"]) for e in eps])), 3)
                            if task.metric == "success" else ""),
                "updates": int(self.model._n_updates)}
-        for k in PHASES:
-            row[f"{k}_s"] = round(totals[k] - self._last_totals[k], 4)
-        now = time.perf_counter()
-        row["wall_s"] = round(now - self._t_wall, 4)
-        self._t_wall, self._last_totals = now, totals
+        for k in (*PHASES, "wall"):
+            row[f"{k}_s"] = round(totals[k] - self.s["row_totals"].get(k, 0.0), 4)
+        self.s["row_totals"] = totals
         self.s["rows"].append(row)
         self.s["pending"], self.s["last_row"] = [], steps
         self.ctx.write_curve(self.s["rows"])
@@ -230,7 +229,7 @@ class RunCallback(BaseCallback):
 
 def _fresh_state() -> dict:
     return {"episode": 0, "episodes": 0, "rows": [], "pending": [], "last_row": 0, "last_ckpt": 0,
-            "seconds_base": {}, "demos": None, "rad_source": None}
+            "seconds_base": {}, "row_totals": {}, "demos": None, "rad_source": None}
 
 
 # -- the agent ------------------------------------------------------------------------------
@@ -266,7 +265,9 @@ def _encoder_provenance(variant: str, encoder, model: RadSAC | None, rad_source:
 
 
 # -- entry point ----------------------------------------------------------------------------
-def train(ctx: RunContext) -> SacAgent:
+def train(ctx: RunContext, overrides: dict | None = None) -> SacAgent:
+    """Train (or resume, or load) the run; `overrides` replace SacConfig fields for
+    benchmarks and are not part of the run's hash: use a store of their own."""
     variant = ctx.method.option("variant")
     if variant not in VARIANTS:
         raise ValueError(f"method {ctx.method.id!r}: option variant must be one of {VARIANTS}, got {variant!r}")
@@ -274,7 +275,7 @@ def train(ctx: RunContext) -> SacAgent:
     if (variant in ("ferm", "rad", "fixed-rad")) != (kind == "pixels"):
         raise ValueError(f"method {ctx.method.id!r}: variant {variant!r} does not fit observations "
                          f"{ctx.method.observations}")
-    cfg = config_for(ctx.profile.name, ctx.task, kind)
+    cfg = config_for(ctx.profile.name, ctx.task, kind, **(overrides or {}))
     with _exclusive(ctx.train_dir):
         return _train(ctx, variant, cfg)
 
@@ -345,7 +346,9 @@ def _prefill(ctx: RunContext, cfg: SacConfig, view: ObservationView, buffer, hor
     load_s = time.perf_counter() - t0
     render = {"condition": ctx.method.train_condition, "image_size": ctx.profile.image_size,
               "shadow_size": ctx.profile.shadow_size}
+    t1 = time.perf_counter()
     info = sac_demos.prefill(buffer, view, demos, horizon, render, seconds)
+    seconds["wall"] = seconds.get("wall", 0.0) + time.perf_counter() - t1  # the first curve row carries it
     return {**info, "source": demos.source, "load_s": round(load_s, 3)}
 
 

@@ -1,8 +1,8 @@
 """The RAD/CURL pixel encoder and FERM's contrastive warm-up.
 
-ConvEncoder: 3x3 convolutions (the first with stride 2), then a linear layer to a small
-feature vector, LayerNorm and tanh (the RAD/CURL pixel encoder shape: 4 layers x 32
-filters -> 50 features). Input is float in [0, 1], channels first, frames of the stack
+ConvEncoder: 3x3 convolutions (the first with stride 2), then a head: a linear layer to a
+small feature vector, LayerNorm and tanh (the RAD/CURL pixel encoder shape: 4 layers x
+32 filters -> 50 features). Input is float in [0, 1], channels first, frames of the stack
 (and cameras) concatenated along channels.
 
 CURL warm-up: two random crops of one frame stack are a positive pair; the anchor goes
@@ -29,14 +29,21 @@ class ConvEncoder(nn.Module):
                        nn.ReLU()]
         self.convs = nn.Sequential(*layers, nn.Flatten())
         with torch.no_grad():
-            flat = self.convs(torch.zeros(1, in_channels, image_size, image_size)).shape[1]
-        self.fc = nn.Linear(flat, feature_dim)
-        self.norm = nn.LayerNorm(feature_dim)
+            self.flat_dim = self.convs(torch.zeros(1, in_channels, image_size, image_size)).shape[1]
+        self.head = projection(self.flat_dim, feature_dim)
         self.in_channels, self.image_size, self.feature_dim = in_channels, image_size, feature_dim
-        self.apply(_orthogonal_init)
+        self.convs.apply(_orthogonal_init)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(self.norm(self.fc(self.convs(x))))
+        return self.head(self.convs(x))
+
+
+def projection(in_dim: int, feature_dim: int) -> nn.Sequential:
+    """Flattened conv features -> Linear -> LayerNorm -> tanh (the encoder's last stage; RAD's
+    actor has its own copy of it on top of the shared convolutions)."""
+    head = nn.Sequential(nn.Linear(in_dim, feature_dim), nn.LayerNorm(feature_dim), nn.Tanh())
+    head.apply(_orthogonal_init)
+    return head
 
 
 def _orthogonal_init(m: nn.Module) -> None:

@@ -99,13 +99,12 @@ class RadSAC(SAC):
 
             step = self._n_updates
             if step % self.actor_update_freq == 0:
-                # One encoder pass, gradient-free, serves the actor and the critic's Q heads
+                # One gradient-free conv pass serves the actor's head and the critic's Q heads
                 # (RAD detaches the encoder for both in the actor loss).
-                with torch.no_grad():
-                    features = self.critic.extract_features(data.observations, self.critic.features_extractor)
-                actions_pi, log_prob = self.actor.action_dist.log_prob_from_params(*self.actor.dist_params(features))
+                f_q, f_pi = self.policy.actor_update_features(data.observations)
+                actions_pi, log_prob = self.actor.action_dist.log_prob_from_params(*self.actor.dist_params(f_pi))
                 log_prob = log_prob.reshape(-1, 1)
-                q_in = torch.cat([features, actions_pi], dim=1)
+                q_in = torch.cat([f_q, actions_pi], dim=1)
                 q_pi = _min([q(q_in) for q in self.critic.q_networks])
                 actor_loss = (ent_coef * log_prob - q_pi).mean()
                 self.actor.optimizer.zero_grad()

@@ -172,10 +172,10 @@ def test_contrastive_loss_falls_on_tiny_images():
     buf.add_episode(images, {}, np.zeros((47, 1), np.float32), np.zeros(47, np.float32))
     encoder, key = ConvEncoder(3, 20, feature_dim=16, n_filters=8, n_layers=2), ConvEncoder(3, 20, 16, 8, 2)
     key.load_state_dict(encoder.state_dict())
-    key_before = key.fc.weight.detach().clone()
+    key_before = key.head[0].weight.detach().clone()
     losses = contrastive_warmup(encoder, key, buf.sample_pairs, steps=80, batch_size=32, lr=1e-3)
     first, last = np.mean(losses[:10]), np.mean(losses[-10:])
     assert first > 3.0  # about log(32) = 3.47 or more: anchors cannot yet tell their positive from the batch
     assert last < 2.8 and last < 0.75 * first, (first, last)
     # the key encoder followed the online one (EMA), it did not stay at its start
-    assert not torch.equal(key.fc.weight, key_before)
+    assert not torch.equal(key.head[0].weight, key_before)
