@@ -3,9 +3,14 @@ from __future__ import annotations
 
 import re
 
+import farama_notifications
 import mujoco
 import numpy as np
-from gymnasium_robotics.envs.adroit_hand import (
+
+# gymnasium-robotics prints a notice about its v1 dense rewards at import, in every
+# worker process; we correct that reward ourselves (see _DENSE_FIX and the README).
+farama_notifications.notifications.pop("gymnasium_robotics", None)
+from gymnasium_robotics.envs.adroit_hand import (  # noqa: E402
     AdroitHandDoorEnv,
     AdroitHandHammerEnv,
     AdroitHandPenEnv,
