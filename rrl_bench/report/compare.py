@@ -73,6 +73,9 @@ def load_scores(path) -> list[dict]:
 
         check_results(data, path)
         scores = [r.to_dict() for r in aggregate(data, reps=2000).scores]
+        # Success tasks are also gated on their mean return: short smoke episodes rarely
+        # succeed, and a 0% that stays 0% would hide a trainer that broke.
+        scores += [{**r.to_dict(), "measure": "return"} for r in aggregate(_as_returns(data), reps=2000).scores]
     need = (*KEY_FIELDS, "metric", "mean", "ci_low", "ci_high")
     for i, s in enumerate(scores):
         gone = [k for k in need if k not in s]
@@ -83,8 +86,18 @@ def load_scores(path) -> list[dict]:
     return scores
 
 
+def _as_returns(results: dict) -> dict:
+    """The success conditions of a suite's results, re-scored by episode return."""
+    runs = []
+    for run in results["runs"]:
+        conds = {c: {**s, "metric": "return", "score": s["mean_return"]}
+                 for c, s in (run.get("conditions") or {}).items() if s.get("metric") == "success"}
+        runs.append({**run, "conditions": conds})
+    return {**results, "runs": [r for r in runs if r["conditions"] or r.get("status") != "done"]}
+
+
 def _key(s: dict) -> tuple:
-    return tuple(str(s[k]) for k in KEY_FIELDS)
+    return (*(str(s[k]) for k in KEY_FIELDS), s.get("measure", "score"))
 
 
 def _name(s: dict) -> str:

@@ -21,9 +21,11 @@ def baseline(suite, tmp_path):
 
 
 def _edit(path, out, fn):
+    """Apply fn to the headline scores (not the extra return rows of success tasks)."""
     data = json.loads(path.read_text())
     for s in data["scores"]:
-        fn(s)
+        if s.get("measure", "score") == "score":
+            fn(s)
     out.write_text(json.dumps(data))
     return out
 
@@ -66,6 +68,22 @@ def test_small_shift_within_band_passes_but_disjoint_intervals_fail(baseline, tm
     assert res.exit_code == 1 and "**regression**" in res.output
 
 
+def test_success_tasks_are_also_gated_on_return(baseline, tmp_path):
+    def fall(s):
+        if s["measure"] == "return" and s["method"] == "RRL" and s["condition"] == "clean":
+            s.update(mean=s["mean"] - 50, ci_low=s["ci_low"] - 50, ci_high=s["ci_high"] - 50)
+
+    data = json.loads(baseline.read_text())
+    assert any(s.get("measure") == "return" and s["metric"] == "return" for s in data["scores"])
+    for s in data["scores"]:
+        s.setdefault("measure", "score")
+        fall(s)
+    now = tmp_path / "now.json"
+    now.write_text(json.dumps(data))
+    res = _gate(now, "--baseline", baseline)
+    assert res.exit_code == 1 and "**regression**" in res.output
+
+
 def test_rise_fails_unless_one_sided(baseline, tmp_path):
     def rise(s):
         s.update(mean=s["mean"] + 30, ci_low=s["ci_low"] + 30, ci_high=s["ci_high"] + 30)
@@ -101,7 +119,11 @@ def test_malformed_input_exits_2(baseline, tmp_path, content):
 def test_missing_file_bad_tolerance_and_unrelated_baseline_exit_2(suite, baseline, tmp_path):
     assert _gate(tmp_path / "nope.json", "--baseline", baseline).exit_code == 2
     assert _gate(suite, "--baseline", baseline, "--tolerance", "five").exit_code == 2
-    other = _edit(baseline, tmp_path / "other.json", lambda s: s.update(profile="paper"))
+    data = json.loads(baseline.read_text())
+    for s in data["scores"]:
+        s["profile"] = "paper"
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(data))
     res = _gate(suite, "--baseline", other)
     assert res.exit_code == 2 and "no score in common" in res.output
 
