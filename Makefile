@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	rm -f $(VENV)/.installed-* && touch $@
 
 run: setup
-	$(VENV)/bin/rrl-bench run --suite smoke
+	$(VENV)/bin/rrl-bench run --suite adroit-distractors --profile smoke --encoder-weights random
 
 test: setup
 	$(VENV)/bin/pytest -q
