@@ -24,11 +24,9 @@ def describe(what: str) -> list[dict]:
 
         return [_describe(c) for c in CONDITIONS.values()]
     if what == "encoders":
-        try:
-            from rrl_bench.encoders import ENCODERS
-        except ImportError:
-            return []
-        return [_describe(e) for e in ENCODERS.values()]
+        from rrl_bench.encoders import describe_all
+
+        return describe_all()  # built-ins plus installed entry-point plug-ins
     raise ValueError(f"unknown registry {what!r}")
 
 
