@@ -8,6 +8,10 @@ Interface (fixed; every expert implements it):
     action = expert.act(env)        # every step; may read env.sim (model, data,
                                     # get_sim_state/set_sim_state) -- privileged access
 
+`act` must read the current state rather than assume its last action was executed: demo
+generation may execute a perturbed action (DART noise, see generate.py) and record `act`'s
+output as the label, so each call is the expert's correction from wherever the arm is now.
+
 Meta-World tasks use the scripted policies Meta-World ships (they read the state obs);
 Adroit tasks use `rrl_bench.demos.experts.adroit:make_adroit_expert` (imported lazily);
 DMC tasks have no expert: the paper's methods need no DMC demonstrations.
