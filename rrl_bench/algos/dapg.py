@@ -63,8 +63,9 @@ class DAPGConfig:
 
 # (profile, "state" | "pixels") -> config. The paper profile is Table II.
 CONFIGS: dict[tuple[str, str], DAPGConfig] = {
-    ("smoke", "state"): DAPGConfig(iterations=2, trajectories=4, n_demos=2, policy_hidden=(32, 32), n_envs=4),
-    ("smoke", "pixels"): DAPGConfig(iterations=1, trajectories=2, n_demos=1, policy_hidden=(32, 32), n_envs=2),
+    # smoke: the 3-episode demo sets checked in under demos/ (no expert runs in CI)
+    ("smoke", "state"): DAPGConfig(iterations=2, trajectories=4, n_demos=3, policy_hidden=(32, 32), n_envs=4),
+    ("smoke", "pixels"): DAPGConfig(iterations=1, trajectories=2, n_demos=3, policy_hidden=(32, 32), n_envs=2),
     # quick: 10 demos everywhere, so every method of a task shares one cached demo set
     ("quick", "state"): DAPGConfig(iterations=30, trajectories=20, n_demos=10, n_envs=10),
     ("quick", "pixels"): DAPGConfig(iterations=4, trajectories=8, n_demos=10, n_envs=8),
