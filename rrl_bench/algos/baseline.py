@@ -9,19 +9,15 @@ import numpy as np
 import torch
 from torch import nn
 
+from rrl_bench.algos.gaussian_policy import mlp
+
 
 class ValueBaseline(nn.Module):
     def __init__(self, obs_dim: int, hidden=(128, 128), lr: float = 1e-3, weight_decay: float = 1e-3,
                  batch_size: int = 64, epochs: int = 2, seed: int = 0):
         super().__init__()
         torch.manual_seed(seed + 1)
-        dims = (obs_dim + 4, *hidden, 1)
-        layers: list[nn.Module] = []
-        for i in range(len(dims) - 1):
-            layers.append(nn.Linear(dims[i], dims[i + 1]))
-            if i < len(dims) - 2:
-                layers.append(nn.ReLU())
-        self.net = nn.Sequential(*layers)
+        self.net = mlp((obs_dim + 4, *hidden, 1), nn.ReLU)  # +4: the time features
         self.optim = torch.optim.Adam(self.net.parameters(), lr=lr, weight_decay=weight_decay)
         self.batch_size, self.epochs = batch_size, epochs
 

@@ -13,18 +13,22 @@ import torch
 from torch import nn
 
 
+def mlp(dims: tuple[int, ...], activation: type[nn.Module]) -> nn.Sequential:
+    """Linear layers through `dims` with `activation` between them (none after the last)."""
+    layers: list[nn.Module] = []
+    for i in range(len(dims) - 1):
+        layers.append(nn.Linear(dims[i], dims[i + 1]))
+        if i < len(dims) - 2:
+            layers.append(activation())
+    return nn.Sequential(*layers)
+
+
 class GaussianMLP(nn.Module):
     def __init__(self, obs_dim: int, act_dim: int, hidden=(256, 256), init_log_std: float = 0.0,
                  min_log_std: float = -3.0, seed: int = 0):
         super().__init__()
         torch.manual_seed(seed)
-        dims = (obs_dim, *hidden, act_dim)
-        layers: list[nn.Module] = []
-        for i in range(len(dims) - 1):
-            layers.append(nn.Linear(dims[i], dims[i + 1]))
-            if i < len(dims) - 2:
-                layers.append(nn.Tanh())
-        self.net = nn.Sequential(*layers)
+        self.net = mlp((obs_dim, *hidden, act_dim), nn.Tanh)
         with torch.no_grad():
             self.net[-1].weight.mul_(1e-2)
             self.net[-1].bias.mul_(1e-2)
