@@ -168,9 +168,7 @@ class RunCallback(BaseCallback):
         super().__init__()
         self.ctx, self.cfg, self.ckpt, self.env, self.s = ctx, cfg, ckpt, train_env, state
         self._ended = False
-
-    def _on_training_start(self) -> None:
-        self._t0 = time.perf_counter()
+        self._t0 = time.perf_counter()  # before learn(): its first env reset already renders
 
     def totals(self) -> dict:
         """Cumulative seconds per phase (and wall) over the whole run, resumes and demo replay
