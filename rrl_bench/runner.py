@@ -6,6 +6,7 @@ same files in the run store.
 from __future__ import annotations
 
 import json
+import os
 import time
 import traceback
 
@@ -21,6 +22,10 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
             progress=None, device: str = "cpu") -> dict:
     """Train and evaluate one run; returns its result record. Finished parts are reused."""
     progress = progress or (lambda label, phase, done, total: None)
+    if os.environ.get("RRL_BENCH_THREADS"):  # set by the Ray executor to the run's CPUs
+        import torch
+
+        torch.set_num_threads(int(os.environ["RRL_BENCH_THREADS"]))
     store = RunStore(store_root)
     run_dir = store.begin(spec)
     method, task, profile = get_method(spec.method), get_task(spec.task), PROFILES[spec.profile]

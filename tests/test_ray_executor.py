@@ -60,15 +60,21 @@ def _by_method(results):
     return {r["method"]: r for r in results["runs"]}
 
 
-def test_smoke_suite_through_ray_matches_local(ray_instance, tmp_path):
-    suite = load_suite("smoke")
+def test_smoke_suite_through_ray_matches_local(ray_instance, tmp_path, monkeypatch):
+    # The smoke grid (tasks, conditions, profile) with its two cheapest trainers, so CI runs
+    # it twice in seconds; one of them (DAPG) trains and checkpoints.
+    smoke = load_suite("smoke")
+    suite = validate_suite({"name": "smoke", "profile": smoke.profile, "tasks": list(smoke.tasks),
+                            "methods": ["random", "DAPG(State)"], "seeds": [0],
+                            "conditions": list(smoke.conditions)}, "test")
+    monkeypatch.setenv("RRL_BENCH_THREADS", "1")  # as a 1-CPU Ray task: same float path, same numbers
     local = _results(run_suite(suite, str(tmp_path / "local"), progress=False))
     out = run_suite(suite, str(tmp_path / "ray"), executor="ray", progress=True, cpus_per_run=1, retries=1)
     remote = _results(out)
     assert remote["failures"] == {} and local["failures"] == {}
     key = lambda res: [(r["run_id"], r["status"], r["conditions"]["clean"]["score"],  # noqa: E731
                         r["conditions"]["clean"]["episodes"]) for r in res["runs"]]
-    assert key(remote) == key(local) and len(key(remote)) == 3
+    assert key(remote) == key(local) and len(key(remote)) == 4
 
     store = RunStore(tmp_path / "ray")
     for run in remote["runs"]:
@@ -208,7 +214,8 @@ def test_without_ray_the_cli_says_how_to_install_it(monkeypatch, tmp_path):
     from rrl_bench.ray_executor import INSTALL_HINT, run_ray
 
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now raises ImportError
-    out = CliRunner().invoke(main, ["run", "--suite", "smoke", "--executor", "ray", "--store", str(tmp_path)])
+    out = CliRunner().invoke(main, ["run", "--suite", "smoke", "--executor", "ray", "--store", str(tmp_path),
+                                    "--encoder-weights", "random"])
     assert out.exit_code != 0
     assert out.output.strip() == "Error: --executor ray needs Ray: pip install 'rrl-bench[ray]'"
     assert INSTALL_HINT in out.output, "preflight and the executor say the same line"
