@@ -279,8 +279,9 @@ def train(ctx: RunContext, overrides: dict | None = None) -> SacAgent:
 
 
 def _train(ctx: RunContext, variant: str, cfg: SacConfig) -> SacAgent:
-    # One thread unless the executor says otherwise: on a shared 2-core machine small SAC
-    # updates ran ~40x slower with 2 torch threads than with 1 (README: SAC baselines).
+    # One thread unless the executor says otherwise (RRL_BENCH_THREADS): with other jobs on a
+    # 2-core machine, 2 torch threads made SAC updates ~40x slower; idle, they speed an 84 px
+    # conv update ~1.7x (README: SAC baselines).
     torch.set_num_threads(cpu_threads() if os.environ.get("RRL_BENCH_THREADS") else 1)
     encoder = _frozen_encoder(ctx) if variant == "features" else None
     raw = raw_space(ctx)
