@@ -12,15 +12,32 @@ from gymnasium import spaces
 from rrl_bench.tasks.simulator import SpecEditor, compile_with_edits
 
 
+def _hide_appended_bodies(physics, domain: str, n: int) -> None:
+    """Keep bodies our spec edits append (the distractor rig) out of the task's quantities.
+
+    Some domains read "every body from k on": cartpole's poles are xmat[2:] (the rig
+    would count as a second, always upright pole and inflate the reward), walker's
+    orientations xmat[1:]. These views stop at the last upstream body, so rewards and
+    observations equal upstream's. (xmat columns: xx=0, xz=2, zz=8.)
+    """
+    if domain == "cartpole":
+        physics.pole_angle_cosine = lambda: physics.data.xmat[2:n, 8]
+        physics.bounded_position = lambda: np.hstack((physics.cart_position(), physics.data.xmat[2:n][:, [8, 2]].ravel()))
+    elif domain == "walker":
+        physics.orientations = lambda: physics.data.xmat[1:n][:, [0, 2]].ravel()
+
+
 class DMCSimulator:
     def __init__(self, domain: str, task: str, action_repeat: int, proprio_joints: tuple[str, ...],
                  editors: list[SpecEditor]):
         self.env = suite.load(domain, task, task_kwargs={"random": 0})
         if editors:
+            n_upstream = self.env.physics.model.nbody
             xml, assets = importlib.import_module(f"dm_control.suite.{domain}").get_model_and_assets()
             model = compile_with_edits(mujoco.MjSpec.from_string(xml, assets), editors)
             # In place, so the domain's Physics subclass and the task keep working.
             self.env.physics._reload_from_model(wrapper.MjModel(model))
+            _hide_appended_bodies(self.env.physics, domain, n_upstream)
         self.physics = self.env.physics
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
         self.action_repeat = action_repeat

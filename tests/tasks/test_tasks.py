@@ -107,3 +107,25 @@ def test_dmc_action_repeat_and_horizon():
     truncs = [env.step(np.zeros(1))[3] for _ in range(3)]
     assert truncs == [False, False, True]
     assert env.sim.physics.data.time == pytest.approx(3 * 8 * env.sim.physics.model.opt.timestep)
+
+
+@pytest.mark.parametrize("domain, task, task_id", [("cartpole", "swingup", "dmc/cartpole-swingup"),
+                                                   ("walker", "walk", "dmc/walker-walk"),
+                                                   ("cheetah", "run", "dmc/cheetah-run")])
+def test_dmc_rewards_and_state_equal_upstream_despite_the_rig(domain, task, task_id):
+    """The appended rig body must not count as a pole (cartpole) or a limb (walker)."""
+    from dm_control import suite
+
+    upstream = suite.load(domain, task, task_kwargs={"random": 0})
+    ours = make(task_id, pixels=False)
+    obs, _ = ours.reset(seed=0)
+    upstream.task._random = np.random.RandomState(0)
+    ts = upstream.reset()
+    flat = lambda o: np.concatenate([np.asarray(v, dtype=np.float64).ravel() for v in o.values()])  # noqa: E731
+    assert obs["state"].shape == flat(ts.observation).shape
+    np.testing.assert_allclose(obs["state"], flat(ts.observation))
+    repeat = ours.task.action_repeat
+    for _ in range(3):
+        _, r, *_ = ours.step(np.zeros(ours.action_space.shape))
+        up_r = sum(upstream.step(np.zeros(ours.action_space.shape)).reward for _ in range(repeat))
+        assert r == pytest.approx(up_r, abs=1e-9)
