@@ -65,7 +65,8 @@ def main():
 @main.command()
 @click.option("--suite", "suite_name", required=True, help="shipped suite name (see `list suites`) or path to a .toml")
 @click.option("--profile", default=None, help="override the suite's budget profile: smoke | quick | paper")
-@click.option("--workers", default=1, show_default=True, help="parallel runs on this machine (process pool)")
+@click.option("--workers", default="auto", show_default=True,
+              help="parallel runs on this machine (process pool); auto: one per core, at most one per 2 GiB of RAM")
 @click.option("--store", default="runs", show_default=True, help="run store directory (may be a shared filesystem)")
 @click.option("--encoder-weights", default="imagenet", show_default=True,
               help="imagenet | random (unofficial, labelled) | PATH to a state dict")
@@ -80,10 +81,11 @@ def run(suite_name, profile, workers, store, encoder_weights, executor, address,
         retries, no_report, quiet):
     """Train and evaluate every run of a suite; finished runs are skipped, killed ones resume."""
     from rrl_bench import preflight
-    from rrl_bench.executor import run_suite
+    from rrl_bench.executor import parse_workers, run_suite
     from rrl_bench.suites import load_suite
 
     suite = _or_fail(lambda: load_suite(suite_name, profile))
+    workers = _or_fail(lambda: parse_workers(workers))
     _or_fail(lambda: preflight.check(suite, encoder_weights, executor))
     options = {}
     if executor == "ray":

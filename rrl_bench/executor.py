@@ -6,6 +6,7 @@ otherwise; the Ray executor (rrl_bench.ray_executor) reuses the same run_one.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import platform
 import queue
 import subprocess
@@ -19,6 +20,7 @@ from tqdm import tqdm
 import rrl_bench
 from rrl_bench.methods import get_method
 from rrl_bench.runner import collect, run_one
+from rrl_bench.shared_inputs import prepare
 from rrl_bench.store import RunSpec, RunStore, atomic_write_json
 from rrl_bench.suites import Suite
 
@@ -68,7 +70,8 @@ def _queue_progress(q):
     return lambda label, phase, done, total: q.put((label, phase, done, total))
 
 
-def _pool_run(spec, conditions, episodes, root, q):
+def _pool_run(spec, conditions, episodes, root, q, threads):
+    os.environ.setdefault("RRL_BENCH_THREADS", str(threads))  # workers share the cores, not oversubscribe them
     return run_one(spec, conditions, episodes, root, progress=_queue_progress(q))
 
 
@@ -99,7 +102,8 @@ def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, 
         thread = threading.Thread(target=pump, daemon=True)
         thread.start()
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            futures = {pool.submit(_pool_run, spec, *args, q): spec for spec in todo}
+            threads = max(1, (os.cpu_count() or 1) // workers)
+            futures = {pool.submit(_pool_run, spec, *args, q, threads): spec for spec in todo}
             for fut in as_completed(futures):
                 spec = futures[fut]
                 try:
@@ -127,6 +131,24 @@ def provenance() -> dict:
             "device": platform.processor() or platform.machine(), "host": platform.node()}
 
 
+def parse_workers(value: str | int) -> int:
+    """--workers: a positive count, or "auto" (one per core, at most one per 2 GiB of memory)."""
+    if str(value).strip().lower() == "auto":
+        cores = os.cpu_count() or 1
+        try:
+            mem_gib = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2 ** 30
+        except (ValueError, OSError):
+            mem_gib = 2.0 * cores
+        return max(1, min(cores, int(mem_gib // 2)))
+    try:
+        n = int(value)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ValueError(f"--workers must be a positive integer or auto, got {value!r}")
+    return n
+
+
 def run_suite(suite: Suite, store_root: str = "runs", workers: int = 1, encoder_weights: str = "imagenet",
               executor: str = "local", progress: bool = True, **executor_options) -> Path:
     store = RunStore(store_root)
@@ -135,8 +157,10 @@ def run_suite(suite: Suite, store_root: str = "runs", workers: int = 1, encoder_
     todo = [s for s in specs if not store.is_done(s, conditions)]
     board = ProgressBoard(len(specs), enabled=progress)
     board.overall.update(len(specs) - len(todo))
+    workers = max(1, min(parse_workers(workers), len(todo)))
     t0 = time.time()
     try:
+        prepare(todo, store.root, workers=workers, progress=progress)  # once, before runs fan out
         if executor == "local":
             failures = run_local(todo, suite, store, workers, board)
         elif executor == "ray":

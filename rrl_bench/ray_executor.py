@@ -80,6 +80,9 @@ def _throttled(sink, run_id: str, every: float = 0.5):
     return progress
 
 
+SHARED_CACHES = ("_demos", "_vae")  # store-level caches every run reads
+
+
 def _scratch_root(run_id: str) -> Path:
     return Path(tempfile.gettempdir()) / "rrl-bench-ray" / run_id
 
@@ -114,6 +117,11 @@ def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store
     if shared:
         (shared_dir / "train").mkdir(parents=True, exist_ok=True)
         (run_dir / "train").symlink_to((shared_dir / "train").resolve(), target_is_directory=True)
+        for cache in SHARED_CACHES:  # the demo sets and VAEs the driver prepared (rrl_bench.shared_inputs)
+            link, target = scratch / cache, Path(store_root).resolve() / cache
+            target.mkdir(parents=True, exist_ok=True)
+            if not link.is_symlink():
+                link.symlink_to(target, target_is_directory=True)
     for rel, text in done_files.items():  # finished conditions: run_one skips them
         atomic_write_text(run_dir / rel, text)
 

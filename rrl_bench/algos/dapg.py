@@ -121,8 +121,9 @@ def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[
             return f["obs"], f["actions"]
     from rrl_bench.demos import get_demos
     from rrl_bench.demos.replay import render_demos
+    from rrl_bench.shared_inputs import DEMO_SEED
 
-    demos = get_demos(ctx.task.id, n, seed=0, cache_dir=demo_cache_dir(ctx))
+    demos = get_demos(ctx.task.id, n, seed=DEMO_SEED, cache_dir=demo_cache_dir(ctx))
     horizon = ctx.profile.horizon(ctx.task.horizon)
     episodes = list(demos.episodes)[:n]
     lengths = [min(ep.length, horizon) for ep in episodes]  # the last state has no action
@@ -134,7 +135,7 @@ def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[
         parts = []
         for batch in render_demos(demos, "clean", image_size=ctx.profile.image_size,
                                   shadow_size=ctx.profile.shadow_size, episodes=list(range(len(episodes))),
-                                  verify_state=False):
+                                  verify_state=False, max_steps=horizon):
             stop = min(batch.stop, lengths[batch.episode])
             if batch.start < stop:
                 ep = episodes[batch.episode]

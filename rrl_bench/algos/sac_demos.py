@@ -14,8 +14,8 @@ import numpy as np
 
 from rrl_bench.algos.sac_buffer import FrameReplayBuffer
 from rrl_bench.algos.sac_obs import ObservationView, resize_frames
+from rrl_bench.shared_inputs import DEMO_SEED
 
-DEMO_SEED = 0  # one demo set per task, shared by every run and method (as the paper's 25 demos)
 _FIELDS = {"proprio": "proprio", "state": "states"}
 
 
@@ -44,7 +44,8 @@ def prefill(buffer: FrameReplayBuffer, view: ObservationView, demos, horizon: in
 
         t0 = time.perf_counter()
         parts: dict[int, list[np.ndarray]] = {i: [] for i in range(len(episodes))}
-        for batch in render_demos(demos, **render_kwargs, episodes=list(range(len(episodes))), verify_state=False):
+        for batch in render_demos(demos, **render_kwargs, episodes=list(range(len(episodes))), verify_state=False,
+                                  max_steps=horizon):
             stop = min(batch.stop, lengths[batch.episode] + 1)
             if batch.start < stop:
                 parts[batch.episode].append(batch.frames[:stop - batch.start])

@@ -1,8 +1,12 @@
 """The RRL(VAE) encoder of a run: trained once per task (content-hash cache), then frozen."""
 from __future__ import annotations
 
+from pathlib import Path
+
 from rrl_bench.agent import RunContext
 from rrl_bench.encoders.vae import VAETrainConfig
+from rrl_bench.profiles import Profile
+from rrl_bench.tasks.spec import TaskSpec
 
 # The paper: 1M images, 10 epochs. Smaller profiles shrink the data set, not the recipe.
 VAE_CONFIGS = {
@@ -12,18 +16,25 @@ VAE_CONFIGS = {
 }
 
 
-def vae_for_run(ctx: RunContext):
-    from rrl_bench.encoders import build_encoder
+def vae_entry(task: TaskSpec, profile: Profile, store_root: Path, progress: bool = False) -> Path:
+    """The task's cached VAE under <store_root>/_vae, trained first if absent."""
     from rrl_bench.encoders.vae_cache import ensure_vae
 
     expert = None
-    if ctx.task.family != "dmc":  # the recipe's expert quarter replays the task's demos with noise
-        from rrl_bench.algos.dapg import config_for, demo_cache_dir
+    if task.family != "dmc":  # the recipe's expert quarter replays the task's demos with noise
+        from rrl_bench.algos.dapg import config_for
         from rrl_bench.demos import get_demos
+        from rrl_bench.shared_inputs import DEMO_SEED
 
-        n = config_for(ctx.profile.name, ctx.task.id, pixels=True).n_demos
-        demos = get_demos(ctx.task.id, n, seed=0, cache_dir=demo_cache_dir(ctx))
+        n = config_for(profile.name, task.id, pixels=True).n_demos
+        demos = get_demos(task.id, n, seed=DEMO_SEED, cache_dir=Path(store_root) / "_demos")
         expert = [(ep.seed, ep.actions) for ep in demos.episodes]
-    entry = ensure_vae(ctx.task.id, ctx.run_dir.parent.parent / "_vae", VAE_CONFIGS[ctx.profile.name],
-                       expert_episodes=expert, shadow_size=ctx.profile.shadow_size, progress=False)
+    return ensure_vae(task.id, Path(store_root) / "_vae", VAE_CONFIGS[profile.name], expert_episodes=expert,
+                      shadow_size=profile.shadow_size, progress=progress)
+
+
+def vae_for_run(ctx: RunContext):
+    from rrl_bench.encoders import build_encoder
+
+    entry = vae_entry(ctx.task, ctx.profile, ctx.run_dir.parent.parent)
     return build_encoder("vae", weights=entry, device=ctx.device)

@@ -48,6 +48,7 @@ from rrl_bench import seeding
 from rrl_bench.demos.experts import make_expert
 from rrl_bench.demos.format import FORMAT_VERSION, DemoFormatError, DemoSet, load_demos, make_episode, save_demos
 from rrl_bench.tasks import get_task
+from rrl_bench.filelock import locked
 
 GENERATOR_VERSION = 1  # bump when the rollout loop changes what is recorded
 CHECKED_IN_DIR = Path(__file__).resolve().parents[2] / "demos"
@@ -145,15 +146,17 @@ def get_demos(task_id: str, n: int, seed: int = 0, cache_dir: str | os.PathLike 
     """
     cfg = GenerateConfig(task_id, n, seed, max_attempts, workers, noise)
     cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    cached = find_cached(cfg, cache_dir)
-    if cached is not None:
-        try:
-            return load_demos(cached)
-        except DemoFormatError:
-            if cached.parent == CHECKED_IN_DIR:
-                raise
-            # a damaged cache entry is regenerated below
-    return save_demos(generate_demos(cfg, progress=progress), cache_dir / cache_filename(cfg))
+    target = cache_dir / cache_filename(cfg)
+    with locked(target):  # a second process asking for the same set waits, then loads it
+        cached = find_cached(cfg, cache_dir)
+        if cached is not None:
+            try:
+                return load_demos(cached)
+            except DemoFormatError:
+                if cached.parent == CHECKED_IN_DIR:
+                    raise
+                # a damaged cache entry is regenerated below
+        return save_demos(generate_demos(cfg, progress=progress), target)
 
 
 def find_cached(cfg: GenerateConfig, cache_dir: Path) -> Path | None:

@@ -47,8 +47,10 @@ class FrameBatch:
 
 def render_demos(demos: DemoSet, condition: str = "clean", *, image_size: int = 84, batch_size: int = 64,
                  episodes: list[int] | None = None, verify_state: bool = True, progress: bool = False,
-                 **make_kwargs) -> Iterator[FrameBatch]:
+                 max_steps: int | None = None, **make_kwargs) -> Iterator[FrameBatch]:
     """Yield the frames of every (or the listed) episode, in time order, `batch_size` at a time.
+
+    max_steps: render only states 0..max_steps of each episode (a profile's horizon cap).
 
     The env is reset with the episode's seed first, so a condition draws the same
     per-episode parameters it would for a live episode with that seed. With
@@ -56,18 +58,24 @@ def render_demos(demos: DemoSet, condition: str = "clean", *, image_size: int = 
     """
     if batch_size < 1:
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    if max_steps is not None and max_steps < 0:
+        raise ValueError(f"max_steps must be >= 0, got {max_steps}")
     env = rrl_bench.make(demos.task_id, condition, image_size=image_size, pixels=True, **make_kwargs)
     try:
         env.reset(seed=0)  # the simulator's state layout is complete only after a reset
         restorer = StateRestorer(env, demos)
         order = range(len(demos.episodes)) if episodes is None else episodes
-        total = sum(demos.episodes[i].length + 1 for i in order)
+
+        def last(ep) -> int:  # index of the last state rendered
+            return ep.length if max_steps is None else min(ep.length, max_steps)
+
+        total = sum(last(demos.episodes[i]) + 1 for i in order)
         with tqdm(total=total, desc=f"replay {demos.task_id}", unit="frame", disable=not progress) as bar:
             for i in order:
                 ep = demos.episodes[i]
                 env.reset(seed=ep.seed if ep.seed is not None else seeding.episode_seed(0, i, "replay"))
-                for start in range(0, ep.length + 1, batch_size):
-                    stop = min(start + batch_size, ep.length + 1)
+                for start in range(0, last(ep) + 1, batch_size):
+                    stop = min(start + batch_size, last(ep) + 1)
                     frames = np.empty((stop - start, *env.observation_space["pixels"].shape), np.uint8)
                     for t in range(start, stop):
                         restorer.restore(ep.sim_state(t))

@@ -23,6 +23,7 @@ import torch
 import rrl_bench
 from rrl_bench.encoders import vae, vae_data
 from rrl_bench.encoders.weights import state_sha256
+from rrl_bench.filelock import locked
 
 
 def code_version() -> str:
@@ -55,9 +56,15 @@ def ensure_vae(task_id: str, cache_dir: str | os.PathLike, config: vae.VAETrainC
         shadow_size = DEFAULT_SHADOW_SIZE
     key, identity = cache_key(task_id, config, recipe, expert_episodes, shadow_size)
     entry = Path(cache_dir) / key
-    if (entry / "weights.pt").is_file() and (entry / "meta.json").is_file():
-        return entry
-    entry.parent.mkdir(parents=True, exist_ok=True)
+    with locked(entry):  # a second process training the same entry waits for the first, then reuses it
+        if not ((entry / "weights.pt").is_file() and (entry / "meta.json").is_file()):
+            _train_entry(entry, key, identity, task_id, config, recipe, expert_episodes, device, shadow_size,
+                         progress)
+    return entry
+
+
+def _train_entry(entry: Path, key: str, identity: dict, task_id: str, config: vae.VAETrainConfig,
+                 recipe: vae_data.Recipe, expert_episodes, device: str, shadow_size: int, progress: bool) -> None:
     tmp = entry.parent / f".tmp-{key}-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
@@ -77,8 +84,5 @@ def ensure_vae(task_id: str, cache_dir: str | os.PathLike, config: vae.VAETrainC
         "train_s_per_1k_images_per_epoch": round((trained - collected) / config.epochs / config.n_images * 1000, 3),
     }
     (tmp / "meta.json").write_text(json.dumps(meta, indent=2))
-    try:
-        os.replace(tmp, entry)  # atomic; fails if another process finished the same entry first
-    except OSError:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return entry
+    shutil.rmtree(entry, ignore_errors=True)  # an incomplete entry left by hand; complete ones never reach here
+    os.replace(tmp, entry)  # atomic: readers see no entry or a whole one

@@ -26,11 +26,11 @@ concurrent `add`s never lose a row. Text cells that a spreadsheet would evaluate
 from __future__ import annotations
 
 import csv
-import fcntl
 import os
 import tempfile
-from contextlib import contextmanager
 from pathlib import Path
+
+from rrl_bench.filelock import locked
 
 LEADERBOARD_COLUMNS = ("suite", "task", "method", "encoder", "weights", "condition", "metric", "mean", "ci_low",
                        "ci_high", "n_seeds", "env_steps", "compute", "code_version", "date", "source")
@@ -79,19 +79,6 @@ def decode_row(cells: dict) -> dict:
 
 
 # -- file -------------------------------------------------------------------------------------
-@contextmanager
-def locked(path: Path):
-    """Exclusive lock on a sidecar file (the CSV itself is replaced, so it cannot hold the lock)."""
-    lock = Path(f"{path}.lock")
-    lock.parent.mkdir(parents=True, exist_ok=True)
-    with open(lock, "a") as f:
-        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
-
-
 def _read_raw(path: Path) -> list[list[str]]:
     if not path.exists():
         return []

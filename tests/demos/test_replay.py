@@ -131,3 +131,13 @@ def test_missing_sim_state_key_is_a_clear_error():
     broken = Episode(**{**ep.__dict__, "sim_states": {k: v for k, v in ep.sim_states.items() if k != "physics"}})
     with pytest.raises(DemoReplayError, match=r"sim_state lacks \['physics'\]"):
         next(render_demos(DemoSet(ds.task_id, 3, {}, (broken,)), **SMALL))
+
+
+def test_max_steps_renders_only_the_capped_prefix():
+    ds = _demos("mjrl/reacher")
+    capped = list(render_demos(ds, batch_size=4, max_steps=5, verify_state=False, **SMALL))
+    assert [(b.episode, b.start, len(b.frames)) for b in capped] == [(0, 0, 4), (0, 4, 2), (1, 0, 4), (1, 4, 2)]
+    full = list(render_demos(ds, batch_size=4, verify_state=False, **SMALL))
+    np.testing.assert_array_equal(capped[1].frames, full[1].frames[:2])  # same frames, fewer of them
+    with pytest.raises(ValueError, match="max_steps"):
+        next(render_demos(ds, max_steps=-1, **SMALL))

@@ -1,0 +1,47 @@
+from rrl_bench import shared_inputs as si
+from rrl_bench.algos.dapg import config_for as dapg_config
+from rrl_bench.store import RunSpec
+
+QUICK_N = dapg_config("quick", "adroit/door", pixels=True).n_demos
+
+
+def spec(task, method, profile="quick", weights="random"):
+    return RunSpec(task, method, 0, profile, weights, "0")
+
+
+def test_each_method_names_what_it_shares():
+    assert si.shared_inputs(spec("adroit/door", "random")) == []
+    assert si.shared_inputs(spec("adroit/door", "NPG(State)")) == []
+    assert si.shared_inputs(spec("adroit/door", "DAPG(State)")) == [
+        si.DemoSetInput("adroit/door", dapg_config("quick", "adroit/door", pixels=False).n_demos)]
+    assert si.shared_inputs(spec("adroit/door", "RRL(VAE)")) == [si.DemoSetInput("adroit/door", QUICK_N),
+                                                                  si.VAEInput("adroit/door", "quick")]
+    assert si.shared_inputs(spec("adroit/door", "FERM"))[0].task == "adroit/door"
+    assert si.shared_inputs(spec("dmc/cartpole-swingup", "FERM")) == []  # no DMC demos
+    assert si.shared_inputs(spec("dmc/cartpole-swingup", "RRL(VAE)")) == [si.VAEInput("dmc/cartpole-swingup",
+                                                                                       "quick")]
+
+
+def test_prepare_builds_each_input_once_demos_first(tmp_path, monkeypatch):
+    built = []
+    monkeypatch.setattr(si.DemoSetInput, "build", lambda self, root, workers: built.append(self))
+    monkeypatch.setattr(si.VAEInput, "build", lambda self, root, workers: built.append(self))
+    specs = [spec("adroit/door", m) for m in ("RRL(VAE)", "RRL", "DAPG(State)", "FERM")] + \
+        [spec("adroit/door", "RRL", weights="imagenet"), spec("adroit/hammer", "RRL")]
+    needs = si.prepare(specs, tmp_path, progress=False)
+    assert built == needs and len(built) == len(set(built))  # each once
+    assert {n.task for n in built} == {"adroit/door", "adroit/hammer"}
+    first_vae = next(i for i, n in enumerate(built) if isinstance(n, si.VAEInput))
+    assert all(isinstance(n, si.DemoSetInput) for n in built[:first_vae])
+
+
+def test_prepare_writes_the_demo_set_the_run_reads(tmp_path):
+    """The driver-built set lands in <store>/_demos under the name the run's get_demos looks for."""
+    from rrl_bench.demos.generate import GenerateConfig, cache_filename
+
+    [need] = si.prepare([spec("mjrl/reacher", "FERM", profile="smoke")], tmp_path, progress=False)
+    path = tmp_path / "_demos" / cache_filename(GenerateConfig("mjrl/reacher", need.n, seed=si.DEMO_SEED))
+    assert path.is_file()
+    mtime = path.stat().st_mtime_ns
+    si.prepare([spec("mjrl/reacher", "FERM", profile="smoke")], tmp_path, progress=False)
+    assert path.stat().st_mtime_ns == mtime  # found, not rebuilt
