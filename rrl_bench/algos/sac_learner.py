@@ -21,6 +21,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from stable_baselines3 import SAC
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import polyak_update
 
 from rrl_bench.algos.sac_encoder import contrastive_warmup, soft_update
@@ -39,6 +40,8 @@ class RadSAC(SAC):
         self.contrastive_losses: list[float] = []
         self.update_seconds = 0.0
         super().__init__(*args, **kwargs)
+        # Our callback writes the learning curve; SB3's default logger would make a /tmp/SB3-<date> folder per run.
+        self.set_logger(Logger(None, []))
 
     def _setup_model(self) -> None:
         super()._setup_model()

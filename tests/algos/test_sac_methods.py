@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import tempfile
 
 import numpy as np
 import pytest
@@ -59,11 +60,15 @@ CASES = [("dmc/cartpole-swingup", m) for m in ("FERM", "RAD", "SAC+RRL", "State 
 
 
 @pytest.mark.parametrize("task,method", CASES)
-def test_method_trains_writes_curve_and_evaluates(tmp_path, cartpole_store, task, method):
+def test_method_trains_writes_curve_and_evaluates(tmp_path, cartpole_store, task, method, monkeypatch):
     # RAD and Fixed RAD on cartpole were trained by the fixture; train() loads their final checkpoints
     root = cartpole_store if task == "dmc/cartpole-swingup" and "RAD" in method else tmp_path
     ctx = _ctx(root, task, method)
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
     agent = sac.train(ctx)
+    assert list(scratch.iterdir()) == []  # no SB3-<date> log folder per run
     rows = _curve(ctx)
     assert list(rows[0]) == CURVE_COLUMNS
     steps = [int(r["env_steps"]) for r in rows]
