@@ -68,9 +68,10 @@ CONFIGS: dict[tuple[str, str], DAPGConfig] = {
     ("smoke", "pixels"): DAPGConfig(iterations=1, trajectories=2, n_demos=3, policy_hidden=(32, 32), n_envs=2),
     # quick: 10 demos everywhere, so every method of a task shares one cached demo set
     ("quick", "state"): DAPGConfig(iterations=30, trajectories=20, n_demos=10, n_envs=10),
-    ("quick", "pixels"): DAPGConfig(iterations=4, trajectories=8, n_demos=10, n_envs=8),
+    # pixel iterations cost minutes (quick, CPU) to ~10 min (paper, GPU): checkpoint every one
+    ("quick", "pixels"): DAPGConfig(iterations=4, trajectories=8, n_demos=10, n_envs=8, checkpoint_every=1),
     ("paper", "state"): DAPGConfig(iterations=300, trajectories=200, n_demos=25, n_envs=20),
-    ("paper", "pixels"): DAPGConfig(iterations=300, trajectories=200, n_demos=25, n_envs=20),
+    ("paper", "pixels"): DAPGConfig(iterations=300, trajectories=200, n_demos=25, n_envs=20, checkpoint_every=1),
 }
 PAPER_OVERRIDES = {"adroit/pen": {"trajectories": 400}, "adroit/relocate": {"policy_hidden": (512, 512)}}
 
