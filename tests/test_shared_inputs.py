@@ -24,8 +24,8 @@ def test_each_method_names_what_it_shares():
 
 def test_prepare_builds_each_input_once_demos_first(tmp_path, monkeypatch):
     built = []
-    monkeypatch.setattr(si.DemoSetInput, "build", lambda self, root, workers: built.append(self))
-    monkeypatch.setattr(si.VAEInput, "build", lambda self, root, workers: built.append(self))
+    monkeypatch.setattr(si.DemoSetInput, "build", lambda self, root, workers, progress=True: built.append(self))
+    monkeypatch.setattr(si.VAEInput, "build", lambda self, root, workers, progress=True: built.append(self))
     specs = [spec("adroit/door", m) for m in ("RRL(VAE)", "RRL", "DAPG(State)", "FERM")] + \
         [spec("adroit/door", "RRL", weights="imagenet"), spec("adroit/hammer", "RRL")]
     needs = si.prepare(specs, tmp_path, progress=False)
@@ -45,3 +45,17 @@ def test_prepare_writes_the_demo_set_the_run_reads(tmp_path):
     mtime = path.stat().st_mtime_ns
     si.prepare([spec("mjrl/reacher", "FERM", profile="smoke")], tmp_path, progress=False)
     assert path.stat().st_mtime_ns == mtime  # found, not rebuilt
+
+
+def test_prepare_trains_vaes_in_parallel_workers_into_the_store(tmp_path):
+    specs = [spec(t, "RRL(VAE)", profile="smoke") for t in ("mjrl/reacher", "dmc/cartpole-swingup")]
+    needs = si.prepare(specs, tmp_path, workers=2, progress=False)
+    assert [type(n).__name__ for n in needs] == ["DemoSetInput", "VAEInput", "VAEInput"]
+    entries = sorted(p.parent for p in (tmp_path / "_vae").glob("*/meta.json"))
+    assert len(entries) == 2 and all((e / "weights.pt").is_file() for e in entries)
+    # what a run then asks for is exactly what was built: found, not trained again
+    from rrl_bench.algos.vae_encoder import vae_entry
+    from rrl_bench.profiles import PROFILES
+    from rrl_bench.tasks import get_task
+
+    assert vae_entry(get_task("mjrl/reacher"), PROFILES["smoke"], tmp_path) in entries
