@@ -35,6 +35,7 @@ import json
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import closing
 from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
@@ -170,8 +171,10 @@ def generate_demos(cfg: GenerateConfig, progress: bool = False) -> DemoSet:
     expert = make_expert(cfg.task_id, cfg.seed)
     kept, seconds, attempts = [], [], 0
     start = time.perf_counter()
-    with tqdm(total=cfg.n, desc=f"demos {cfg.task_id}", unit="demo", disable=not progress) as bar:
-        for ep, secs in _attempts(cfg):
+    # closing(): a break shuts the worker pool down now, not whenever the generator is collected
+    with tqdm(total=cfg.n, desc=f"demos {cfg.task_id}", unit="demo", disable=not progress) as bar, \
+            closing(_attempts(cfg)) as episodes:
+        for ep, secs in episodes:
             attempts += 1
             seconds.append(secs)
             if ep.solved(task.success_steps):

@@ -28,3 +28,11 @@ def test_concurrent_get_demos_generate_once(tmp_path, monkeypatch):
     assert results[0].episodes[0].seed == results[1].episodes[0].seed
     assert (results[0].episodes[0].actions == results[1].episodes[0].actions).all()
     assert len(list(tmp_path.glob("*.h5"))) == 1
+
+
+def test_parallel_generation_leaves_no_worker_behind():
+    import multiprocessing
+
+    before = {p.pid for p in multiprocessing.active_children()}
+    gen.generate_demos(gen.GenerateConfig("mjrl/reacher", 1, seed=2, workers=2))  # stops after the first wave
+    assert {p.pid for p in multiprocessing.active_children()} - before == set()
