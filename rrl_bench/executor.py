@@ -13,11 +13,13 @@ import subprocess
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing.managers import SyncManager
 from pathlib import Path
 
 from tqdm import tqdm
 
 import rrl_bench
+from rrl_bench._proc import die_with_parent, worker_init
 from rrl_bench.methods import get_method
 from rrl_bench.runner import collect, run_one
 from rrl_bench.shared_inputs import prepare
@@ -72,7 +74,10 @@ def _queue_progress(q):
 
 def _pool_run(spec, conditions, episodes, root, q, threads):
     os.environ.setdefault("RRL_BENCH_THREADS", str(threads))  # workers share the cores, not oversubscribe them
-    return run_one(spec, conditions, episodes, root, progress=_queue_progress(q))
+    try:
+        return run_one(spec, conditions, episodes, root, progress=_queue_progress(q))
+    except KeyboardInterrupt:  # Ctrl-C, or the driver died: run_one marked the run interrupted
+        os._exit(130)  # leave now; a pool worker would otherwise go on to the next queued run
 
 
 def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, board: ProgressBoard) -> dict[str, str]:
@@ -88,7 +93,9 @@ def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, 
             board.finish(spec.label)
         return failures
     ctx = mp.get_context("spawn")  # fork would share GL contexts and torch threads
-    with ctx.Manager() as manager:
+    manager = SyncManager(ctx=ctx)
+    manager.start(die_with_parent, (os.getpid(),))
+    with manager:
         q = manager.Queue()
         stop = threading.Event()
 
@@ -101,16 +108,21 @@ def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, 
 
         thread = threading.Thread(target=pump, daemon=True)
         thread.start()
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_init,
+                                 initargs=(os.getpid(),)) as pool:
             threads = max(1, (os.cpu_count() or 1) // workers)
             futures = {pool.submit(_pool_run, spec, *args, q, threads): spec for spec in todo}
-            for fut in as_completed(futures):
-                spec = futures[fut]
-                try:
-                    fut.result()
-                except Exception as exc:
-                    failures[spec.run_id] = f"{type(exc).__name__}: {exc}"
-                board.finish(spec.label)
+            try:
+                for fut in as_completed(futures):
+                    spec = futures[fut]
+                    try:
+                        fut.result()
+                    except Exception as exc:
+                        failures[spec.run_id] = f"{type(exc).__name__}: {exc}"
+                    board.finish(spec.label)
+            except KeyboardInterrupt:
+                pool.shutdown(wait=False, cancel_futures=True)  # start no queued run
+                raise
         stop.set()
         thread.join()
     return failures

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from rrl_bench._proc import die_with_parent
 from rrl_bench.methods import get_method
 from rrl_bench.profiles import PROFILES
 from rrl_bench.store import RunSpec
@@ -98,7 +99,8 @@ def prepare(specs: list[RunSpec], store_root: str | Path, workers: int = 1, prog
                 bar.update(1)
         else:
             threads = max(1, (os.cpu_count() or 1) // workers)
-            with ProcessPoolExecutor(min(workers, len(vaes)), mp_context=get_context("spawn")) as pool:
+            with ProcessPoolExecutor(min(workers, len(vaes)), mp_context=get_context("spawn"),
+                                     initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
                 for fut in as_completed([pool.submit(_build_quietly, n, root, threads) for n in vaes]):
                     fut.result()
                     bar.update(1)

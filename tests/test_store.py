@@ -4,6 +4,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -41,6 +42,21 @@ def test_atomic_write_leaves_old_file_when_interrupted(tmp_path, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["x.json"], "no temp file left behind"
 
 
+def _descendants(pid: int) -> list[int]:
+    out = []
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        for child in (task / "children").read_text().split():
+            out += [int(child), *_descendants(int(child))]
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
 def test_killed_suite_resumes_without_redoing_finished_work(tmp_path):
     store = tmp_path / "store"
     cmd = [sys.executable, "-m", "rrl_bench.cli", "run", "--suite", str(_suite_file(tmp_path)), "--store", str(store),
@@ -51,9 +67,15 @@ def test_killed_suite_resumes_without_redoing_finished_work(tmp_path):
     while time.time() < deadline and not evals:
         evals = list(store.glob("_store/*/eval/clean.json"))
         time.sleep(0.05)
+    children = _descendants(proc.pid)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert evals, "the first run never finished"
+    # the pool's workers and its manager end with the driver rather than run on into the store
+    deadline = time.time() + 20
+    while time.time() < deadline and any(_alive(pid) for pid in children):
+        time.sleep(0.1)
+    assert not [pid for pid in children if _alive(pid)], "processes outlived the killed driver"
     assert not (store / "resume-quick" / "results.json").exists(), "killed before the suite finished"
     first_mtime = {p: p.stat().st_mtime_ns for p in store.glob("_store/*/eval/clean.json")}
 

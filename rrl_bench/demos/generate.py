@@ -46,6 +46,7 @@ from tqdm import tqdm
 
 import rrl_bench
 from rrl_bench import seeding
+from rrl_bench._proc import die_with_parent
 from rrl_bench.demos.experts import make_expert
 from rrl_bench.demos.format import FORMAT_VERSION, DemoFormatError, DemoSet, load_demos, make_episode, save_demos
 from rrl_bench.tasks import get_task
@@ -225,7 +226,8 @@ def _attempts(cfg: GenerateConfig):
             yield _attempt(cfg.task_id, cfg.seed, i, cfg.noise)
         return
     # spawn: workers must not inherit a GL context or a half-initialised simulator
-    with ProcessPoolExecutor(cfg.workers, mp_context=get_context("spawn")) as pool:
+    with ProcessPoolExecutor(cfg.workers, mp_context=get_context("spawn"), initializer=die_with_parent,
+                             initargs=(os.getpid(),)) as pool:
         for wave in range(0, cfg.attempts, cfg.workers):
             idx = range(wave, min(wave + cfg.workers, cfg.attempts))
             yield from pool.map(_attempt, [cfg.task_id] * len(idx), [cfg.seed] * len(idx), idx,
