@@ -112,7 +112,9 @@ def provenance_rows(summary: dict) -> tuple[tuple[str, str], ...]:
              ("device", f"{p.get('device')} on host {p.get('host')}"),
              ("software", f"python {p.get('python')}, mujoco {p.get('mujoco')}, torch {p.get('torch')}, "
                           f"numpy {p.get('numpy')}"),
-             ("created", f"{summary.get('created')}, suite wall time {fmt(summary.get('wall_seconds'))} s")]
+             ("created", f"{summary.get('created')}; the last `rrl-bench run` took {fmt(summary.get('wall_seconds'))} s "
+                         f"and executed {summary.get('runs_executed')} of {summary.get('n_runs')} runs "
+                         "(the others were already done)")]
     if summary["failures"]:
         items.append(("failed runs", "; ".join(f"{k}: {v}" for k, v in summary["failures"].items())))
     if summary["excluded"]:
