@@ -91,11 +91,11 @@ def prepare(specs: list[RunSpec], store_root: str | Path, workers: int = 1, prog
     vaes = [n for n in needs if isinstance(n, VAEInput)]
     with tqdm(total=len(needs), desc="shared inputs", unit="input", disable=not progress or not needs) as bar:
         for need in demos:
-            need.build(root, workers)
+            need.build(root, workers, progress=progress)
             bar.update(1)
         if workers <= 1 or len(vaes) <= 1:
             for need in vaes:
-                need.build(root, workers)
+                need.build(root, workers, progress=progress)
                 bar.update(1)
         else:
             threads = max(1, (os.cpu_count() or 1) // workers)
