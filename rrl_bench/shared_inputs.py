@@ -30,10 +30,6 @@ class DemoSetInput:
     task: str
     n: int
 
-    @property
-    def label(self) -> str:
-        return f"demos {self.task} (n={self.n})"
-
     def build(self, store_root: Path, workers: int, progress: bool = True) -> None:
         from rrl_bench.demos import get_demos
 
@@ -45,10 +41,6 @@ class DemoSetInput:
 class VAEInput:
     task: str
     profile: str
-
-    @property
-    def label(self) -> str:
-        return f"vae {self.task} ({self.profile})"
 
     def build(self, store_root: Path, workers: int, progress: bool = True) -> None:
         from rrl_bench.algos.vae_encoder import vae_entry
