@@ -13,6 +13,7 @@ The update follows the code behind the paper (mjrl's DAPG), step by step:
 """
 from __future__ import annotations
 
+import json
 import os
 import time
 from dataclasses import asdict, dataclass, replace
@@ -110,24 +111,26 @@ def build_pipeline(ctx: RunContext) -> ObservationPipeline:
     return ObservationPipeline(ctx.method, encoder)
 
 
-def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(observations, actions) of the demos, seen through the same pipeline as the policy's own.
+def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[np.ndarray, np.ndarray, dict]:
+    """(observations, actions, demo provenance), seen through the same pipeline as the policy's own.
 
-    Pixel methods replay the recorded simulator states to frames (clean scene, the run's
-    render settings) and encode them; the features are cached in the run directory.
+    Episodes are used whole (the human door demos run past the task horizon; the paper
+    trains on all of them) unless the profile caps the horizon. Pixel methods replay the
+    recorded simulator states to frames (clean scene, the run's render settings) and encode
+    them; the features are cached in the run directory.
     """
     cache = ctx.train_dir / "demo_pairs.npz"
     if cache.exists():
         with np.load(cache) as f:
-            return f["obs"], f["actions"]
+            return f["obs"], f["actions"], json.loads(str(f["provenance"]))
     from rrl_bench.demos import get_demos
     from rrl_bench.demos.replay import render_demos
     from rrl_bench.shared_inputs import DEMO_SEED
 
     demos = get_demos(ctx.task.id, n, seed=DEMO_SEED, cache_dir=demo_cache_dir(ctx))
-    horizon = ctx.profile.horizon(ctx.task.horizon)
+    cap = ctx.profile.horizon_cap
     episodes = list(demos.episodes)[:n]
-    lengths = [min(ep.length, horizon) for ep in episodes]  # the last state has no action
+    lengths = [min(ep.length, cap) if cap else ep.length for ep in episodes]  # the last state has no action
     actions = np.concatenate([ep.actions[:T] for ep, T in zip(episodes, lengths)]).astype(np.float32)
     if not pipeline.needs_pixels:
         obs = np.concatenate([pipeline({"state": ep.states[:T], "proprio": ep.proprio[:T]})
@@ -136,15 +139,16 @@ def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[
         parts = []
         for batch in render_demos(demos, "clean", image_size=ctx.profile.image_size,
                                   shadow_size=ctx.profile.shadow_size, episodes=list(range(len(episodes))),
-                                  verify_state=False, max_steps=horizon):
+                                  verify_state=False, max_steps=cap):
             stop = min(batch.stop, lengths[batch.episode])
             if batch.start < stop:
                 ep = episodes[batch.episode]
                 parts.append(pipeline({"pixels": batch.frames[:stop - batch.start],
                                        "proprio": ep.proprio[batch.start:stop]}))
         obs = np.concatenate(parts)
-    _atomic_save_npz(cache, obs=obs, actions=actions)
-    return obs, actions
+    provenance = demos.provenance()
+    _atomic_save_npz(cache, obs=obs, actions=actions, provenance=np.array(json.dumps(provenance)))
+    return obs, actions, provenance
 
 
 def demo_cache_dir(ctx: RunContext):
@@ -187,7 +191,7 @@ def train(ctx: RunContext) -> PolicyAgent:
     # 1. behaviour cloning warm start (or a resumed policy)
     demo_obs = demo_act = None
     if ctx.method.demos:
-        demo_obs, demo_act = demo_pairs(ctx, pipeline, cfg.n_demos)
+        demo_obs, demo_act, extra["demos"] = demo_pairs(ctx, pipeline, cfg.n_demos)
     obs_dim = demo_obs.shape[1] if demo_obs is not None else probe_obs_dim(make_kwargs, pipeline)
     act_dim = int(np.prod(_action_shape(ctx.task.id)))
     policy = GaussianMLP(obs_dim, act_dim, cfg.policy_hidden, min_log_std=cfg.min_log_std, seed=seed)

@@ -348,7 +348,7 @@ def _prefill(ctx: RunContext, cfg: SacConfig, view: ObservationView, buffer, hor
     t1 = time.perf_counter()
     info = sac_demos.prefill(buffer, view, demos, horizon, render, seconds)
     seconds["wall"] = seconds.get("wall", 0.0) + time.perf_counter() - t1  # the first curve row carries it
-    return {**info, "source": demos.source, "load_s": round(load_s, 3)}
+    return {**info, "source": demos.provenance(), "load_s": round(load_s, 3)}
 
 
 def _first_last(losses: list[float]) -> list[float] | None:

@@ -1,5 +1,6 @@
-"""Can behaviour cloning imitate a task's generated demos? Expert vs BC success, clean vs noisy.
+"""Can behaviour cloning imitate a task's demos? BC closed-loop success, before any DAPG run.
 
+    rrl-bench demos bc-probe --task adroit/hammer          # the set runs use, paper's BC, 20 seeds
     python -m rrl_bench.demos.bc_probe --task adroit/door --demos 25 --episodes 10
     python -m rrl_bench.demos.bc_probe --task adroit/hammer --noise 0,0.1:0.9,0.2:0.5 --epochs 5,50 --bc-seeds 0,1
 
@@ -50,6 +51,18 @@ def evaluate(policy: GaussianMLP, task_id: str, episodes: int, seed: int = 0) ->
                 break
         goal_steps.append(steps)
     return goal_steps
+
+
+def probe_demoset(demos: DemoSet, episodes: int = 20, epochs: int = 5, bc_seeds=(0,), seed: int = 0) -> dict:
+    """BC (the paper's settings) on `demos`, rolled out on `episodes` fixed reset seeds per BC seed."""
+    task = get_task(demos.task_id)
+    t0 = time.perf_counter()
+    per_seed = [evaluate(train_bc(demos, epochs, s), task.id, episodes, seed) for s in bc_seeds]
+    wins = [[g > (task.success_steps or 0) for g in steps] for steps in per_seed]
+    return {"task": task.id, "demos": demos.provenance(), "demo_success": demos.success_rate(task.success_steps or 0),
+            "epochs": epochs, "episodes": episodes, "bc_seeds": list(bc_seeds), "success_rate": float(np.mean(wins)),
+            "solved_per_seed": [int(sum(w)) for w in wins], "goal_steps": per_seed,
+            "seconds": round(time.perf_counter() - t0, 1)}
 
 
 def probe(task_id: str, n_demos: int, episodes: int, noises, epochs_list, bc_seeds=(0,), seed: int = 0,

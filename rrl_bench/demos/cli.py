@@ -32,7 +32,8 @@ def generate(task_id, n, seed, cache_dir, out, workers, max_attempts):
 
     try:
         cached = find_cached(GenerateConfig(task_id, n, seed, max_attempts, workers), cache_dir or default_cache_dir())
-        ds = get_demos(task_id, n, seed, cache_dir, workers=workers, max_attempts=max_attempts, progress=True)
+        ds = get_demos(task_id, n, seed, cache_dir, workers=workers, max_attempts=max_attempts, progress=True,
+                       source="expert")
         if out is not None:
             ds = save_demos(ds, out)
     except ValueError as e:
@@ -63,6 +64,43 @@ def measure(task_id, episodes, seed, workers, as_json):
     else:
         click.echo(f"{task_id}: {r['expert']} solved {round(r['success_rate'] * episodes)}/{episodes} = "
                    f"{r['success_rate']:.0%}, {r['seconds_per_episode']:.3f} s/episode (1 core, no rendering)")
+
+
+@cli.command("bc-probe", help="Can BC imitate a demo set? Trains the paper's BC ((256, 256), batch 32, lr 1e-3) "
+                               "and reports closed-loop success on fixed reset seeds.")
+@click.option("--task", "task_id", default=None, help="task id (its default demo set) [or give --file]")
+@click.option("--file", "path", type=click.Path(dir_okay=False, path_type=Path), default=None, help="a demo file")
+@click.option("--demos", "n", type=int, default=25, show_default=True, help="demos to train on (the set's first n)")
+@click.option("--source", type=click.Choice(["default", "expert"]), default="default", show_default=True,
+              help="default: the set runs use (human demos for door); expert: the task's expert")
+@click.option("--episodes", type=int, default=20, show_default=True, help="evaluation episodes per BC seed")
+@click.option("--epochs", type=int, default=5, show_default=True, help="BC epochs (5 = the paper)")
+@click.option("--bc-seeds", default="0", show_default=True, help="comma-separated BC seeds")
+@click.option("--json", "as_json", is_flag=True, help="print the result as JSON")
+def bc_probe(task_id, path, n, source, episodes, epochs, bc_seeds, as_json):
+    import json
+
+    import torch
+
+    from rrl_bench.demos.bc_probe import probe_demoset
+    from rrl_bench.demos.format import load_demos
+    from rrl_bench.demos.generate import _first, get_demos
+
+    if (task_id is None) == (path is None):
+        raise click.UsageError("give exactly one of --task and --file")
+    torch.set_num_threads(1)  # batch-32 updates are overhead-bound; more threads only contend
+    try:
+        ds = _first(load_demos(path), min(n, len(load_demos(path)))) if path else get_demos(task_id, n, source=source)
+        r = probe_demoset(ds, episodes, epochs, [int(s) for s in bc_seeds.split(",")])
+    except ValueError as e:
+        _fail(e)
+    if as_json:
+        click.echo(json.dumps(r))
+        return
+    d = r["demos"]
+    click.echo(f"{r['task']}: {d['n']} demos ({d['kind']}: {d['name']}, {d['file']}), demo success "
+               f"{r['demo_success']:.0%}; BC {epochs} epochs -> {r['success_rate']:.0%} closed loop "
+               f"(solved per BC seed: {', '.join(f'{k}/{episodes}' for k in r['solved_per_seed'])}; {r['seconds']} s)")
 
 
 @cli.command("import", help="Import a Minari dataset (id, folder or main_data.hdf5) or a hand_dapg pickle.")

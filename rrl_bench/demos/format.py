@@ -87,6 +87,20 @@ class DemoSet:
     def success_rate(self, success_steps: int) -> float:
         return float(np.mean([e.solved(success_steps) for e in self.episodes])) if self.episodes else 0.0
 
+    def provenance(self) -> dict:
+        """What a result records about the demos it learned from: source, file and its hash."""
+        src = self.source
+        kind = "human" if src.get("collected_by") == "human teleoperation" else src.get("kind")
+        return {"kind": kind, "name": src.get("name") or src.get("id"), "version": src.get("version"),
+                "n": len(self.episodes), "file": self.path.name if self.path else None,
+                "sha256": _sha256(self.path) if self.path else None}
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
 
 def make_episode(states, proprio, actions, rewards, success, sim_states: dict, seed=None, info=None) -> Episode:
     """An Episode with the format's dtypes, checked."""

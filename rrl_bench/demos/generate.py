@@ -36,7 +36,8 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import closing
-from dataclasses import dataclass
+import dataclasses
+from dataclasses import dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -93,6 +94,9 @@ NO_NOISE = ActionNoise()
 # and other consumers (SAC demo pre-fill, the VAE's expert replay) read `actions` as the
 # executed action, which a noisy set breaks. Meta-World sets stay clean and keep their keys.
 DEFAULT_NOISE: dict[str, ActionNoise] = {}
+# Tasks whose default demos are a checked-in dataset rather than expert rollouts: door uses
+# the paper's 25 human demos (imported by state; see demos/README.md and rebuild.py).
+DATASETS: dict[str, str] = {"adroit/door": "adroit_door-human-n25.h5"}
 
 
 @dataclass(frozen=True)
@@ -141,11 +145,18 @@ def cache_filename(cfg: GenerateConfig) -> str:
 
 def get_demos(task_id: str, n: int, seed: int = 0, cache_dir: str | os.PathLike | None = None, *,
               workers: int = 1, max_attempts: int | None = None, progress: bool = False,
-              noise: ActionNoise | None = None) -> DemoSet:
-    """The cached demo set for (task, n, seed), generated once if absent.
+              noise: ActionNoise | None = None, source: str = "default") -> DemoSet:
+    """The demo set for (task, n, seed): a checked-in dataset, a cached set, or generated once.
 
-    noise: None for the task's default (DEFAULT_NOISE), NO_NOISE for clean expert rollouts.
+    source: "default" uses the task's checked-in dataset where it has one (DATASETS: the
+    human door demos; their first n, seed ignored), the expert otherwise; "expert" always
+    uses the expert. noise: None for the task's default (DEFAULT_NOISE), NO_NOISE for clean
+    expert rollouts.
     """
+    if source not in ("default", "expert"):
+        raise ValueError(f"source must be 'default' or 'expert', got {source!r}")
+    if source == "default" and task_id in DATASETS:
+        return dataset_demos(task_id, n)
     cfg = GenerateConfig(task_id, n, seed, max_attempts, workers, noise)
     cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     target = cache_dir / cache_filename(cfg)
@@ -153,7 +164,7 @@ def get_demos(task_id: str, n: int, seed: int = 0, cache_dir: str | os.PathLike 
         cached = find_cached(cfg, cache_dir)
         if cached is not None:
             try:
-                return load_demos(cached)
+                return _first(load_demos(cached), n)
             except DemoFormatError:
                 if cached.parent == CHECKED_IN_DIR:
                     raise
@@ -161,9 +172,39 @@ def get_demos(task_id: str, n: int, seed: int = 0, cache_dir: str | os.PathLike 
         return save_demos(generate_demos(cfg, progress=progress), target)
 
 
+def dataset_demos(task_id: str, n: int) -> DemoSet:
+    """The first n episodes of the task's checked-in dataset (DATASETS)."""
+    path = CHECKED_IN_DIR / DATASETS[task_id]
+    if not path.is_file():
+        raise DemoFormatError(f"{task_id}: its demo dataset {path} is missing; demos/README.md says how to rebuild it")
+    ds = load_demos(path)
+    if n > len(ds):
+        raise ExpertError(f"{task_id}: asked for {n} demos, its dataset {path.name} has {len(ds)}")
+    return _first(ds, n)
+
+
 def find_cached(cfg: GenerateConfig, cache_dir: Path) -> Path | None:
+    """The cached set for cfg, or a checked-in set of the same key with more episodes.
+
+    Attempt i depends only on (task, seed, i), so the first n episodes of a larger set
+    are exactly the n-episode set: one checked-in 25-demo set serves every smaller n.
+    """
     name = cache_filename(cfg)
-    return next((folder / name for folder in (Path(cache_dir), CHECKED_IN_DIR) if (folder / name).is_file()), None)
+    exact = next((folder / name for folder in (Path(cache_dir), CHECKED_IN_DIR) if (folder / name).is_file()), None)
+    if exact is not None:
+        return exact
+    prefix = f"{cfg.task_id.replace('/', '_')}-n"
+    for path in sorted(CHECKED_IN_DIR.glob(f"{prefix}*-s{cfg.seed}-*.h5")):
+        size = path.name[len(prefix):].split("-", 1)[0]
+        if size.isdigit() and int(size) > cfg.n and path.name == cache_filename(replace(cfg, n=int(size))):
+            return path
+    return None
+
+
+def _first(ds: DemoSet, n: int) -> DemoSet:
+    if len(ds) == n:
+        return ds
+    return dataclasses.replace(ds, episodes=ds.episodes[:n], metadata={**ds.metadata, "subset_of": len(ds)})
 
 
 def generate_demos(cfg: GenerateConfig, progress: bool = False) -> DemoSet:
@@ -285,5 +326,5 @@ def rollout(env, expert, seed: int, info: dict | None = None, noise: ActionNoise
     return make_episode(states, proprio, actions, rewards, success, sim_states, seed=seed, info=info)
 
 
-__all__ = ["get_demos", "generate_demos", "GenerateConfig", "ActionNoise", "NO_NOISE", "DEFAULT_NOISE", "ExpertError", "rollout", "cache_filename", "find_cached", "measure_expert",
+__all__ = ["get_demos", "dataset_demos", "DATASETS", "generate_demos", "GenerateConfig", "ActionNoise", "NO_NOISE", "DEFAULT_NOISE", "ExpertError", "rollout", "cache_filename", "find_cached", "measure_expert",
            "default_cache_dir", "CHECKED_IN_DIR"]

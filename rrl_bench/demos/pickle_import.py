@@ -9,6 +9,7 @@ episode is restored step by step; otherwise it is re-simulated from `init_state_
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 from pathlib import Path
@@ -33,7 +34,9 @@ def import_pickle(path: str | os.PathLike, task_id: str | None = None, long: str
             raise DemoImportError(f"{path}: cannot tell the task from the file name; pass --task")
         task_id = f"adroit/{m.group(1)}"
     raws = [_episode(p, f"{path.name} path {i}") for i, p in enumerate(_paths(safe_load_file(path), path))]
-    source = {"kind": "dataset", "format": "hand_dapg-pickle", "id": path.name, "version": "unknown", "path": str(path)}
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    source = {"kind": "dataset", "format": "hand_dapg-pickle", "id": path.name, "version": f"sha256-{digest[:12]}",
+              "sha256": digest, "path": str(path)}
     return build_demoset(task_id, raws, source, {"dataset_total_episodes": len(raws)}, long, progress)
 
 

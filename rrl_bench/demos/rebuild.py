@@ -8,6 +8,10 @@ recomputed in the task's own clean simulator, which makes replay exact:
   step's state is set (keys that are constant within an episode, such as the door
   position, come from the initial state), observed, and then stepped once with the
   recorded action to get the reward and goal flag of our task.
+- "observed": no state per step, but the dataset's observations determine it (tasks with
+  a layout in observed_states.py, e.g. hand_dapg's human door demos): each step's qpos is
+  solved from its observation, qvel is the finite difference, and the episode is then
+  restored as above. The recorded states are the demonstration; open-loop replay drifts.
 - "resimulated": only the initial state is known (hand_dapg's `init_state_dict`): it is
   set and the recorded actions are replayed open loop, as Minari did when it converted
   the D4RL Adroit data to the v1 environments.
@@ -31,6 +35,7 @@ from tqdm import tqdm
 
 import rrl_bench
 from rrl_bench.demos.format import DemoFormatError, DemoSet, Episode, make_episode
+from rrl_bench.demos.observed_states import has_layout, states_from_observations
 
 LONG_POLICIES = ("keep", "truncate")
 
@@ -78,6 +83,8 @@ def rebuild(env, raw: RawEpisode, long: str = "keep") -> Episode:
     initial = {k: _numeric(v, f"{raw.name}: initial {k}") for k, v in raw.initial.items() if k in required}
     if {"qpos", "qvel"} <= set(per_step) and required <= set(per_step) | set(initial):
         ep, info = _restored(env, actions, per_step, {k: initial[k] for k in required - set(per_step)}, raw.name)
+    elif raw.observations is not None and has_layout(env.task.id) and required <= set(initial) | {"qpos", "qvel"}:
+        ep, info = _observed(env, actions, raw.observations, initial, required, raw.name)
     elif required <= set(initial):
         ep, info = _resimulated(env, actions, initial)
     else:
@@ -107,6 +114,16 @@ def _restored(env, actions, per_step, constants, name):
         env.sim.set_sim_state({**{k: v[T] for k, v in per_step.items()}, **constants})
     rec.observe()  # with only T rows the final state is the one our simulator reached
     return rec.episode(), {"import_mode": "restored", "step_qpos_max_abs_diff": step_err}
+
+
+def _observed(env, actions, observations, initial, required, name):
+    obs = _numeric(observations, f"{name}: observations", ndim=2)
+    if len(obs) not in (len(actions), len(actions) + 1):
+        raise DemoImportError(f"{name}: {len(obs)} observations for {len(actions)} actions")
+    constants = {k: initial[k] for k in required - {"qpos", "qvel"}}
+    solved = states_from_observations(env, obs, constants)
+    ep, info = _restored(env, actions, {"qpos": solved["qpos"], "qvel": solved["qvel"]}, constants, name)
+    return ep, {**info, "import_mode": "observed", "fit_max_abs_error": float(solved["fit_error"].max())}
 
 
 def _resimulated(env, actions, initial):

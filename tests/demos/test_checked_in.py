@@ -1,20 +1,38 @@
-"""The small demo sets under demos/ that CI uses instead of running experts."""
+"""The demo sets under demos/ (the paper's 25 per task) that runs and CI use instead of running experts."""
 import numpy as np
 import pytest
 
 import rrl_bench
 from rrl_bench.demos import generate as gen
 from rrl_bench.demos.format import load_demos
-from rrl_bench.demos.generate import CHECKED_IN_DIR, GenerateConfig, cache_filename, get_demos
+from rrl_bench.demos.generate import CHECKED_IN_DIR, DATASETS, GenerateConfig, cache_filename, get_demos
 from rrl_bench.tasks import get_task
 
-SETS = sorted(CHECKED_IN_DIR.glob("*.h5"))
-REGENERATE = "regenerate with: rrl-bench demos generate --task {t} --n {n} --seed {s} --cache-dir demos"
+SETS = sorted(p for p in CHECKED_IN_DIR.glob("*.h5") if p.name not in DATASETS.values())
+REGENERATE = "regenerate with: python -m rrl_bench.demos.reference_sets ../shared/third_party/hand_dapg"
 
 
-def test_every_task_with_a_working_expert_has_a_set():
-    tasks = {load_demos(p).task_id for p in SETS}
-    assert {"mjrl/peg-insertion", "mjrl/reacher"} <= tasks
+def test_every_task_with_an_expert_has_a_25_demo_set():
+    sets = {load_demos(p).task_id: load_demos(p) for p in SETS}
+    assert set(sets) == {"adroit/hammer", "adroit/pen", "adroit/relocate", "mjrl/peg-insertion", "mjrl/reacher"}
+    assert all(len(ds) == 25 for ds in sets.values())
+    assert all(sets[t].source["name"].startswith("hand_dapg/") for t in ("adroit/hammer", "adroit/pen", "adroit/relocate"))
+
+
+def test_a_smaller_set_is_the_first_episodes_of_the_checked_in_one(tmp_path, monkeypatch):
+    monkeypatch.setattr(gen, "generate_demos", lambda *a, **k: pytest.fail("generated instead of reusing"))
+    full = get_demos("adroit/hammer", 25, 0, cache_dir=tmp_path)
+    small = get_demos("adroit/hammer", 3, 0, cache_dir=tmp_path)
+    assert len(small) == 3 and small.path == full.path
+    np.testing.assert_array_equal(small.episodes[2].actions, full.episodes[2].actions)
+
+
+def test_door_defaults_to_the_human_demos_with_their_attribution(tmp_path):
+    ds = get_demos("adroit/door", 5, 0, cache_dir=tmp_path)
+    assert len(ds) == 5 and ds.path.name == DATASETS["adroit/door"]
+    assert ds.source["licence"] == "Apache-2.0" and ds.source["source_commit"].startswith("9a1de23")
+    assert ds.provenance()["kind"] == "human" and len(ds.provenance()["sha256"]) == 64
+    assert all(ep.info["import_mode"] == "observed" and ep.info["obs_max_abs_diff"] < 0.01 for ep in ds.episodes)
 
 
 @pytest.mark.parametrize("path", SETS, ids=[p.name for p in SETS])
@@ -25,7 +43,7 @@ def test_checked_in_set_is_current_solved_and_restorable(path, tmp_path, monkeyp
     assert path.name == cache_filename(GenerateConfig(ds.task_id, m["n"], m["seed"])), \
         REGENERATE.format(t=ds.task_id, n=m["n"], s=m["seed"])
     monkeypatch.setattr(gen, "generate_demos", lambda *a, **k: pytest.fail("checked-in set not found by get_demos"))
-    assert get_demos(ds.task_id, m["n"], m["seed"], cache_dir=tmp_path).path == path
+    assert get_demos(ds.task_id, m["n"], m["seed"], cache_dir=tmp_path, source="expert").path == path
     assert all(ep.solved(get_task(ds.task_id).success_steps) for ep in ds.episodes)
     env = rrl_bench.make(ds.task_id, pixels=False)
     env.reset(seed=0)

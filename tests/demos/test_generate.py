@@ -13,7 +13,7 @@ from demo_helpers import RandomExpert
 
 @pytest.mark.parametrize("task_id", ["mjrl/reacher", "mjrl/peg-insertion"])
 def test_metaworld_expert_demos_succeed(tmp_path, task_id):
-    ds = get_demos(task_id, 2, seed=0, cache_dir=tmp_path)
+    ds = get_demos(task_id, 2, seed=1, cache_dir=tmp_path)  # seed 0 is checked in
     task = get_task(task_id)
     assert len(ds) == 2 and ds.source["kind"] == "expert" and "metaworld.policies" in ds.source["name"]
     assert all(ep.solved(task.success_steps) for ep in ds.episodes)
@@ -38,23 +38,23 @@ def test_generated_episode_replays_its_own_rollout():
 
 
 def test_cache_is_reused_and_keyed_by_content(tmp_path, monkeypatch):
-    first = get_demos("mjrl/reacher", 1, seed=0, cache_dir=tmp_path)
+    first = get_demos("mjrl/reacher", 1, seed=1, cache_dir=tmp_path)  # seed 0 is checked in
 
     def no_generation(*a, **k):
         raise AssertionError("regenerated a cached set")
 
     monkeypatch.setattr(gen, "generate_demos", no_generation)
-    again = get_demos("mjrl/reacher", 1, seed=0, cache_dir=tmp_path)
+    again = get_demos("mjrl/reacher", 1, seed=1, cache_dir=tmp_path)  # seed 0 is checked in
     assert again.path == first.path
     np.testing.assert_array_equal(again.episodes[0].actions, first.episodes[0].actions)
-    names = {cache_filename(GenerateConfig("mjrl/reacher", n, s)) for n, s in [(1, 0), (2, 0), (1, 1)]}
+    names = {cache_filename(GenerateConfig("mjrl/reacher", n, s)) for n, s in [(1, 1), (2, 1), (1, 2)]}
     assert len(names) == 3 and first.path.name in names
 
 
 def test_damaged_cache_entry_is_regenerated(tmp_path):
-    first = get_demos("mjrl/reacher", 1, seed=0, cache_dir=tmp_path)
+    first = get_demos("mjrl/reacher", 1, seed=1, cache_dir=tmp_path)  # seed 0 is checked in
     first.path.write_bytes(first.path.read_bytes()[:100])
-    again = get_demos("mjrl/reacher", 1, seed=0, cache_dir=tmp_path)
+    again = get_demos("mjrl/reacher", 1, seed=1, cache_dir=tmp_path)  # seed 0 is checked in
     np.testing.assert_array_equal(again.episodes[0].actions, first.episodes[0].actions)
 
 

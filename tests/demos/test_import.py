@@ -115,7 +115,9 @@ def _paths(door, with_infos=False):
     return paths
 
 
-def test_pickle_import_resimulates_from_the_initial_state(tmp_path, door):
+def test_pickle_import_resimulates_from_the_initial_state(tmp_path, door, monkeypatch):
+    """Without a per-step state or an observation layout (test_observed_import.py), actions replay open loop."""
+    monkeypatch.setattr("rrl_bench.demos.rebuild.has_layout", lambda task_id: False)
     path = tmp_path / "door-v0_demos.pickle"
     path.write_bytes(pickle.dumps(_paths(door)))
     ds = import_pickle(path)  # task from the file name, as hand_dapg names them

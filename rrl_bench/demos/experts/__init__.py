@@ -13,7 +13,9 @@ generation may execute a perturbed action (DART noise, see generate.py) and reco
 output as the label, so each call is the expert's correction from wherever the arm is now.
 
 Meta-World tasks use the scripted policies Meta-World ships (they read the state obs);
-Adroit tasks use `rrl_bench.demos.experts.adroit:make_adroit_expert` (imported lazily);
+Adroit tasks use the DAPG authors' released policies (`released.py`, mean action; they
+replaced the project's scripted stage controllers, which solved the tasks but could not be
+cloned from the state the policy sees: velocity feedback, stage timers, remembered offsets);
 DMC tasks have no expert: the paper's methods need no DMC demonstrations.
 """
 from __future__ import annotations
@@ -81,7 +83,7 @@ def _lazy(module: str, attr: str) -> Callable[[str, int], Expert]:
     return factory
 
 
-_ADROIT = _lazy("rrl_bench.demos.experts.adroit", "make_adroit_expert")
+_ADROIT = _lazy("rrl_bench.demos.experts.released", "make_released_expert")
 EXPERTS: dict[str, Callable[[str, int], Expert]] = {
     "mjrl/peg-insertion": _metaworld("SawyerPegInsertionSideV3Policy"),
     "mjrl/reacher": _metaworld("SawyerReachV3Policy"),
