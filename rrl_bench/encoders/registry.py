@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from rrl_bench.encoders import plugins
 from rrl_bench.encoders.backbones import BACKBONES
+from rrl_bench.encoders.efficientnet import SPEC as EFFICIENTNET_LITE0
 from rrl_bench.encoders.errors import UnknownEncoderError
 from rrl_bench.encoders.spec import EncoderSpec
 from rrl_bench.encoders.vae import IMAGE_SIZE, LATENT_DIM, ConvVAE
@@ -14,7 +15,9 @@ VAE = EncoderSpec(
     weight_choices=("random", "PATH"),
 )
 
-ENCODERS: dict[str, EncoderSpec] = {**BACKBONES, VAE.id: VAE}
+# The ImageNet encoders, then the VAE. `bench encoders` times the ImageNet ones by default.
+IMAGENET_ENCODERS: dict[str, EncoderSpec] = {**BACKBONES, EFFICIENTNET_LITE0.id: EFFICIENTNET_LITE0}
+ENCODERS: dict[str, EncoderSpec] = {**IMAGENET_ENCODERS, VAE.id: VAE}
 DEFAULT_ENCODER = "resnet34"
 
 

@@ -20,7 +20,7 @@ class EncoderSpec:
     # (convolutions and matmuls, 2 per multiply-add); tests recompute them.
     flops_per_image: int | None
     params: int | None
-    source: str  # "torchvision" | "vae" | "plugin"
+    source: str  # "torchvision" | "timm" (efficientnet_lite0, packaged weights) | "vae" | "plugin"
     # Builds the headless architecture with freshly initialised parameters (any device context).
     factory: Callable[[], torch.nn.Module] = field(repr=False, compare=False)
     input_size: int = 224  # network input after the centre crop
@@ -28,7 +28,8 @@ class EncoderSpec:
     crop_fraction: float = PAPER_CROP  # side of the centre crop / side of the resized frame
     mean: tuple[float, float, float] = IMAGENET_MEAN
     std: tuple[float, float, float] = IMAGENET_STD
-    imagenet_weights: str | None = None  # torchvision weights enum member, e.g. "ResNet34_Weights.IMAGENET1K_V1"
+    imagenet_weights: str | None = None  # torchvision weights enum member, e.g. "ResNet34_Weights.IMAGENET1K_V1",
+    # or for source "timm" the package and file that carry them
     classifier_prefix: str | None = None  # state-dict keys of the removed head; accepted and ignored in files
     weight_choices: tuple[str, ...] = ("imagenet", "random", "PATH")
 
