@@ -82,6 +82,8 @@ METHODS: dict[str, MethodSpec] = {m.id: m for m in [
     _rrl("RRL(ResNet50)", "RRL with ResNet50 features", "resnet50"),
     _rrl("RRL(MobileNet)", "RRL with MobileNetV2 features", "mobilenet_v2"),
     _rrl("RRL(ShuffleNet)", "RRL with ShuffleNetV2 x1.0 features", "shufflenet_v2_x1_0"),
+    _rrl("RRL(EfficientNet-Lite0)", "RRL with EfficientNet-Lite0 features (ImageNet weights installed with the "
+         "project: runs offline)", "efficientnet_lite0"),
     _rrl("RRL(VAE)", "RRL with a task-trained VAE encoder (64x64, 512-d latent), frozen", "vae"),
     _rrl("RRL(Vision)", "RRL features only, no proprioception", observations=("features",)),
     _rrl("RRL(Noise)", "RRL trained with 2% proprioceptive noise", train_condition="sensor-noise"),
