@@ -69,7 +69,11 @@ def main():
               help="parallel runs on this machine (process pool); auto: one per core, at most one per 2 GiB of RAM")
 @click.option("--store", default="runs", show_default=True, help="run store directory (may be a shared filesystem)")
 @click.option("--encoder-weights", default="imagenet", show_default=True,
-              help="imagenet | random (unofficial, labelled) | PATH to a state dict")
+              help="imagenet | random (unofficial, labelled) | PATH to a state dict; per encoder: "
+                   "ENCODER=WEIGHTS items, e.g. resnet34=random (the others stay imagenet)")
+@click.option("--offline", is_flag=True, envvar="RRL_BENCH_OFFLINE",
+              help="never download torchvision ImageNet weights (also RRL_BENCH_OFFLINE=1); an absent file "
+                   "stops the command before any work")
 @click.option("--executor", type=click.Choice(["local", "ray"]), default="local", show_default=True)
 @click.option("--address", default=None, help="Ray cluster address (auto | ray://host:10001); ray executor only")
 @click.option("--cpus-per-run", default=1.0, show_default=True, help="Ray resources per run")
@@ -77,8 +81,8 @@ def main():
 @click.option("--retries", default=2, show_default=True, help="Ray: retries of a run whose worker died")
 @click.option("--no-report", is_flag=True, help="skip writing the report after the runs")
 @click.option("--quiet", is_flag=True, help="no progress bars")
-def run(suite_name, profile, workers, store, encoder_weights, executor, address, cpus_per_run, gpus_per_run,
-        retries, no_report, quiet):
+def run(suite_name, profile, workers, store, encoder_weights, offline, executor, address, cpus_per_run,
+        gpus_per_run, retries, no_report, quiet):
     """Train and evaluate every run of a suite; finished runs are skipped, killed ones resume."""
     from rrl_bench import preflight
     from rrl_bench.executor import parse_workers, run_suite
@@ -86,7 +90,7 @@ def run(suite_name, profile, workers, store, encoder_weights, executor, address,
 
     suite = _or_fail(lambda: load_suite(suite_name, profile))
     workers = _or_fail(lambda: parse_workers(workers))
-    _or_fail(lambda: preflight.check(suite, encoder_weights, executor))
+    _or_fail(lambda: preflight.check(suite, encoder_weights, executor, offline=offline))
     options = {}
     if executor == "ray":
         options = {"address": address, "cpus_per_run": cpus_per_run, "gpus_per_run": gpus_per_run, "retries": retries}

@@ -28,10 +28,13 @@ from rrl_bench.suites import Suite
 
 
 def expand(suite: Suite, encoder_weights: str) -> list[RunSpec]:
+    from rrl_bench.encoders.weights import weights_for  # "resnet34=random": per-encoder choices
+
     specs = []
     for task in suite.tasks:
         for method in suite.methods:
-            weights = encoder_weights if get_method(method).encoder else "none"
+            encoder = get_method(method).encoder
+            weights = weights_for(encoder_weights, encoder) if encoder else "none"
             for seed in suite.seeds:
                 specs.append(RunSpec(task, method, seed, suite.profile, weights, rrl_bench.__version__))
     return specs

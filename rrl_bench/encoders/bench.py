@@ -21,9 +21,9 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from rrl_bench.encoders.backbones import BACKBONES
 from rrl_bench.encoders.errors import EncoderError
 from rrl_bench.encoders.frozen import PRECISIONS, build_encoder, check_weights_available
+from rrl_bench.encoders.registry import IMAGENET_ENCODERS
 
 
 def parse_batches(text: str) -> list[int]:
@@ -34,6 +34,19 @@ def parse_batches(text: str) -> list[int]:
     if not sizes or sizes[0] < 1:
         raise click.BadParameter(f"--batch takes comma-separated positive integers, got {text!r}")
     return sorted({1, *sizes})  # batch 1 is the one-at-a-time baseline
+
+
+def parse_sizes(text: str | None) -> list[int | None]:
+    """--input-size: comma-separated sides >= 16, in the order given; None: each encoder's own."""
+    if text is None:
+        return [None]
+    try:
+        sizes = list(dict.fromkeys(int(s) for s in text.split(",") if s.strip()))
+    except ValueError:
+        sizes = []
+    if not sizes or min(sizes) < 16:
+        raise click.BadParameter(f"--input-size takes comma-separated integers >= 16, got {text!r}")
+    return sizes
 
 
 def bench_encoder(enc, batches: list[int], repeats: int, frame_size: int, seed: int = 0) -> list[dict]:
@@ -70,32 +83,40 @@ def machine(device: str) -> dict:
 
 @click.command("encoders")
 @click.option("--encoder", "encoders", multiple=True,
-              help="Encoder id, plug-in name or module:function (repeatable). Default: the five ImageNet backbones.")
-@click.option("--encoder-weights", default="imagenet", show_default=True, help="imagenet | random | PATH")
+              help="Encoder id, plug-in name or module:function (repeatable). Default: every built-in ImageNet "
+                   "encoder (the five torchvision backbones and efficientnet_lite0).")
+@click.option("--encoder-weights", default="imagenet", show_default=True,
+              help="imagenet | random | PATH, or per encoder: resnet34=random,...")
+@click.option("--offline", is_flag=True, envvar="RRL_BENCH_OFFLINE",
+              help="never download torchvision ImageNet weights (also RRL_BENCH_OFFLINE=1)")
 @click.option("--device", type=click.Choice(["cpu", "cuda"]), default="cpu", show_default=True)
 @click.option("--batch", "batch_text", default="1,8,32", show_default=True, help="Comma-separated batch sizes.")
 @click.option("--repeats", type=click.IntRange(1), default=5, show_default=True, help="Timed calls per batch size.")
-@click.option("--input-size", type=click.IntRange(16), default=None,
-              help="Network input side (default: the encoder's, 224 for backbones); frames keep the 224/256 crop.")
+@click.option("--input-size", "size_text", default=None,
+              help="Network input side(s), comma-separated, e.g. 112,224 (default: the encoder's, 224 for the "
+                   "ImageNet encoders); frames keep the 224/256 crop. The VAE always runs at 64.")
 @click.option("--precision", type=click.Choice(list(PRECISIONS)), default="fp32", show_default=True)
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed for random weights.")
 @click.option("--threads", type=click.IntRange(1), default=None, help="torch CPU threads (default: torch's choice).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON document instead of a table.")
-def command(encoders, encoder_weights, device, batch_text, repeats, input_size, precision, seed, threads, as_json):
+def command(encoders, encoder_weights, offline, device, batch_text, repeats, size_text, precision, seed, threads,
+            as_json):
     """Throughput of the frozen encoders (images/s) and the batched / one-at-a-time ratio."""
     if threads:
         torch.set_num_threads(threads)
     batches = parse_batches(batch_text)
-    names = list(encoders) or list(BACKBONES)
-    try:  # every name and weights file is checked before any timing starts
+    sizes = parse_sizes(size_text)
+    names = list(dict.fromkeys(encoders)) or list(IMAGENET_ENCODERS)
+    try:  # every name and weights file is checked (torchvision files fetched) before any timing starts
         for name in names:
-            check_weights_available(name, encoder_weights)
+            check_weights_available(name, encoder_weights, download=not offline)
     except EncoderError as exc:
         raise click.ClickException(str(exc)) from None
+    # the VAE is 64 px by construction: timed once, at its own size
+    jobs = [(name, size) for name in names for size in ([None] if name == "vae" else sizes)]
     results = []
-    for name in tqdm(names, desc="bench encoders", unit="encoder", disable=as_json):
+    for name, size_arg in tqdm(jobs, desc="bench encoders", unit="encoder", disable=as_json):
         try:
-            size_arg = None if name == "vae" else input_size  # the VAE is 64 px by construction
             enc = build_encoder(name, encoder_weights, device, seed, precision, size_arg)
         except EncoderError as exc:
             raise click.ClickException(str(exc)) from None

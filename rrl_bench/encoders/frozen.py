@@ -84,8 +84,10 @@ def build_encoder(name: str = DEFAULT_ENCODER, weights: str | os.PathLike = "ima
                   seed: int = 0, precision: str = "fp32", input_size: int | None = None,
                   max_batch: int = 256, channels_last: bool = True) -> FrozenEncoder:
     """A frozen encoder. weights: "imagenet" | "random" (seeded by `seed`) | path to a state dict
-    (for "vae" also a cache entry directory from ensure_vae)."""
+    (for "vae" also a cache entry directory from ensure_vae) | per-encoder choices ("resnet34=random").
+    Never downloads: an absent ImageNet file is a one-line WeightsMissingError."""
     dev = _device(device, precision)
+    weights = W.weights_for(weights, name)
     spec, factory = resolve(name)
     if spec is not None:
         W.check_choice(spec, weights)
@@ -151,16 +153,19 @@ def _device(device: str, precision: str) -> torch.device:
     return dev
 
 
-def check_weights_available(name: str = DEFAULT_ENCODER, weights: str | os.PathLike = "imagenet") -> str:
-    """Cheap pre-flight check (no weights are built): returns where the weights come from, or raises
-    a one-line EncoderError (WeightsMissingError for an absent ImageNet file)."""
+def check_weights_available(name: str = DEFAULT_ENCODER, weights: str | os.PathLike = "imagenet",
+                            download: bool = False) -> str:
+    """Pre-flight check (no weights are built): returns where the weights come from, or raises a one-line
+    EncoderError (WeightsMissingError for an absent ImageNet file). download=True first fetches an absent
+    torchvision file into torch.hub's cache, unless RRL_BENCH_OFFLINE=1."""
+    weights = W.weights_for(weights, name)
     spec, factory = resolve(name)
     if spec is None:
         return f"plug-in {name}"
     W.check_choice(spec, weights)
     kind = W.weights_kind(weights)
     if kind == "imagenet":
-        return str(W.require_imagenet_file(spec))
+        return str(W.require_imagenet_file(spec, download=download))
     if kind == "file":
         path = W.resolve_file(weights)
         with torch.device("meta"):

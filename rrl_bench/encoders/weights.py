@@ -1,9 +1,14 @@
 """Where encoder weights come from, and checking that a state dict fits an architecture.
 
-`imagenet`: torchvision's weights API and cache, torch.hub.get_dir()/checkpoints/<file>
-(TORCH_HOME). The file must already be there: the check runs before any download is
-tried, so an offline machine fails at once with a line naming the file and the folder.
+`imagenet`: for the torchvision backbones, torchvision's weights API and cache,
+torch.hub.get_dir()/checkpoints/<file> (TORCH_HOME). A file that is absent is downloaded
+only by `require_imagenet_file(spec, download=True)` (what `rrl-bench run` and `bench
+encoders` do before any work, unless --offline or RRL_BENCH_OFFLINE=1); everything else
+only reads the cache. `efficientnet_lite0`'s ImageNet weights come with an installed
+package and are never downloaded (rrl_bench.encoders.efficientnet).
 `random`: the architecture's own init, seeded. PATH: a torch state dict file.
+An --encoder-weights value may also give encoders their own weights: `resnet34=random`
+(that one random, the others imagenet), `random,efficientnet_lite0=imagenet`.
 """
 from __future__ import annotations
 
@@ -34,31 +39,111 @@ def check_choice(spec: EncoderSpec, weights: str | os.PathLike) -> None:
                            f"allowed: {', '.join(spec.weight_choices)}")
 
 
+# -- per-encoder choices ------------------------------------------------------------------------
+def parse_option(option: str | os.PathLike) -> tuple[str, dict[str, str]]:
+    """(default, {encoder: weights}) from an --encoder-weights value; the default is imagenet unless a bare
+    item names it. A value without '=' (or an existing file) is one choice for every encoder."""
+    text = str(option)
+    if "=" not in text or Path(text).expanduser().exists():
+        return text, {}
+    default, overrides = None, {}
+    for item in (part.strip() for part in text.split(",")):
+        name, sep, value = (s.strip() for s in item.partition("="))
+        if not sep:
+            if default is not None or not name:
+                raise EncoderError(f"--encoder-weights {text!r}: at most one choice without an encoder name "
+                                   f"(e.g. random,efficientnet_lite0=imagenet)")
+            default = name
+        elif not name or not value or name in overrides:
+            raise EncoderError(f"--encoder-weights {text!r}: each ENCODER=WEIGHTS item needs an encoder id and a "
+                               f"choice, once per encoder (e.g. resnet34=random)")
+        else:
+            overrides[name] = value
+    return default or "imagenet", overrides
+
+
+def weights_for(option: str | os.PathLike, encoder: str) -> str:
+    """The weights `encoder` gets from an --encoder-weights value."""
+    default, overrides = parse_option(option)
+    return overrides.get(encoder, default)
+
+
 # -- imagenet ------------------------------------------------------------------------------
+OFFLINE_ENV = "RRL_BENCH_OFFLINE"
+
+
+def offline_from_env() -> bool:
+    """RRL_BENCH_OFFLINE=1 (or true/yes) forbids downloads, like --offline."""
+    return os.environ.get(OFFLINE_ENV, "").strip().lower() not in ("", "0", "false", "no")
+
+
+def imagenet_url(spec: EncoderSpec) -> str:
+    from rrl_bench.encoders.backbones import imagenet_weights
+
+    return imagenet_weights(spec).url
+
+
 def imagenet_file(spec: EncoderSpec) -> Path:
-    """The file torchvision would download `spec`'s ImageNet weights to."""
+    """The file torchvision would download `spec`'s ImageNet weights to (for efficientnet_lite0: the package's)."""
+    if spec.source == "timm":
+        from rrl_bench.encoders import efficientnet
+
+        return efficientnet.weights_file()
+    return Path(torch.hub.get_dir()) / "checkpoints" / os.path.basename(urlparse(imagenet_url(spec)).path)
+
+
+def download_imagenet(spec: EncoderSpec) -> None:
+    """The one place that opens a connection: torchvision's weights API fills torch.hub's cache (progress bar on
+    stderr, hash checked against the file name) and moves the file into place only when complete. torch.hub's
+    'Downloading: URL to FILE' notice (stdout) is shown once the file is there, so a download that fails ends
+    with the one-line error alone."""
+    import contextlib
+    import io
+    import sys
+
     from rrl_bench.encoders.backbones import imagenet_weights
 
-    url = imagenet_weights(spec).url
-    return Path(torch.hub.get_dir()) / "checkpoints" / os.path.basename(urlparse(url).path)
+    notice = io.StringIO()
+    with contextlib.redirect_stdout(notice):
+        imagenet_weights(spec).get_state_dict(progress=True, check_hash=True, map_location="cpu", weights_only=True)
+    sys.stdout.write(notice.getvalue())
 
 
-def require_imagenet_file(spec: EncoderSpec) -> Path:
-    from rrl_bench.encoders.backbones import imagenet_weights
+def require_imagenet_file(spec: EncoderSpec, download: bool = False) -> Path:
+    """The ImageNet weights file, downloaded first if `download` and absent; else one line saying what to do."""
+    if spec.source == "timm":
+        from rrl_bench.encoders import efficientnet
 
+        return efficientnet.require_weights_file()
     path = imagenet_file(spec)
-    if not path.is_file():
-        raise WeightsMissingError(
-            f"ImageNet weights for {spec.id} not found: put {path.name} ({imagenet_weights(spec).url}) "
-            f"in {path.parent} (torch.hub.get_dir()/checkpoints; set TORCH_HOME to move it), "
-            f"or use --encoder-weights random for a smoke run")
-    return path
+    if path.is_file():
+        return path
+    if download and not offline_from_env():
+        try:
+            download_imagenet(spec)
+        except Exception as exc:  # no network, proxy, HTTP error, bad hash: all end the same way
+            why = f"the download failed ({type(exc).__name__}: {_first_line(exc)})"
+        else:
+            if path.is_file():
+                return path
+            why = "the download did not leave it there"
+    else:
+        why = f"downloads are off (--offline or {OFFLINE_ENV}=1)"
+    raise WeightsMissingError(
+        f"ImageNet weights for {spec.id} not found: {path.name} is not in {path.parent} and {why}; "
+        f"put {path.name} ({imagenet_url(spec)}) in {path.parent} (torch.hub.get_dir()/checkpoints; set TORCH_HOME "
+        f"to move it), or run without it: encoder efficientnet_lite0 (ImageNet weights installed with the project, "
+        f"method RRL(EfficientNet-Lite0)) or --encoder-weights {spec.id}=random (unofficial)")
 
 
 def load_imagenet(spec: EncoderSpec) -> dict[str, torch.Tensor]:
-    """Through torchvision's own loader, which reads the cached file and never downloads it."""
+    """The cached (or installed) file; torchvision's own loader reads it and never downloads it."""
     from rrl_bench.encoders.backbones import imagenet_weights
 
+    if spec.source == "timm":
+        from rrl_bench.encoders import efficientnet
+
+        return efficientnet.load_imagenet()
     path = require_imagenet_file(spec)
     try:
         return imagenet_weights(spec).get_state_dict(progress=False, map_location="cpu", weights_only=True)

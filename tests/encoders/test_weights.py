@@ -11,14 +11,6 @@ from rrl_bench.encoders.weights import imagenet_file, state_sha256
 NAME = "shufflenet_v2_x1_0"  # the smallest backbone keeps the files small
 
 
-@pytest.fixture
-def no_download(monkeypatch):
-    def refuse(*args, **kwargs):
-        raise AssertionError("a download was attempted")
-
-    monkeypatch.setattr(torch.hub, "download_url_to_file", refuse)
-
-
 def classifier_state(seed: int) -> dict:
     """A full torchvision state dict, classifier included, as torchvision ships it."""
     torch.manual_seed(seed)
