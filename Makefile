@@ -14,8 +14,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e '.[test,ray]'
 	rm -f $(VENV)/.installed-* && touch $@
 
+# Offline as typed: RRL(EfficientNet-Lite0) uses the ImageNet weights installed with the project;
+# the paper's ResNet34 row runs with random weights (labelled unofficial) instead of downloading.
 run: setup
-	$(VENV)/bin/rrl-bench run --suite adroit-distractors --profile smoke --encoder-weights random
+	$(VENV)/bin/rrl-bench run --suite adroit-distractors --profile smoke --encoder-weights resnet34=random
 
 test: setup
 	$(VENV)/bin/pytest -q

@@ -75,7 +75,7 @@ def _write_baseline(results: Path, baseline: Path) -> Path:
     from rrl_bench.report.compare import load_scores
 
     out["scores"] = load_scores(results)  # what the gate compares, returns of success tasks included
-    out["regenerate"] = ("rrl-bench run --suite smoke --store runs --encoder-weights random --no-report && rrl-bench compare "
+    out["regenerate"] = ("rrl-bench run --suite smoke --store runs --no-report && rrl-bench compare "
                          f"runs/{summary['suite_id']}/results.json --baseline {baseline} --write-baseline")
     atomic_write_json(baseline, out)
     baseline.chmod(0o644)
