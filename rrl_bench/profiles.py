@@ -31,6 +31,10 @@ PROFILES: dict[str, Profile] = {p.name: p for p in [
     Profile("smoke", "end-to-end plumbing check in minutes; numbers mean nothing", 2, 64, 20, False, 0),
     # quick renders without shadows: on a 2-core CPU that is 2-4x cheaper per frame (README: Render quality)
     Profile("quick", "small budget that fits a 2-core machine in about 90 minutes", 5, 128, None, True, 0),
+    # cpu: sized so one run (task, method, seed) trains and evaluates in about 90 min on one
+    # core of a 2-core machine, with learning visible; budgets and reasoning: README (Profiles)
+    Profile("cpu", "one small machine: learning visible, a run in about 90 minutes on one core", 25, 128, None,
+            True, 0),
     Profile("paper", "the paper's budgets (Table II), 75 evaluation episodes", 75, 256, None, True, 1024),
 ]}
 

@@ -71,6 +71,9 @@ CONFIGS: dict[tuple[str, str], DAPGConfig] = {
     ("quick", "state"): DAPGConfig(iterations=30, trajectories=20, n_demos=10, n_envs=10),
     # pixel iterations cost minutes (quick, CPU) to ~10 min (paper, GPU): checkpoint every one
     ("quick", "pixels"): DAPGConfig(iterations=4, trajectories=8, n_demos=10, n_envs=8, checkpoint_every=1),
+    # cpu: the paper's 25 demos and update; fewer, smaller batches (README: Profiles)
+    ("cpu", "state"): DAPGConfig(iterations=80, trajectories=100, n_envs=20),
+    ("cpu", "pixels"): DAPGConfig(iterations=30, trajectories=20, n_envs=10, checkpoint_every=1),
     ("paper", "state"): DAPGConfig(iterations=300, trajectories=200, n_demos=25, n_envs=20),
     ("paper", "pixels"): DAPGConfig(iterations=300, trajectories=200, n_demos=25, n_envs=20, checkpoint_every=1),
 }

@@ -81,6 +81,13 @@ _TABLE: dict[tuple[str, str], tuple[dict[str, int], dict]] = {
     ("quick", "features"): ({"dmc": 2_000, "*": 1_000},
                             dict(learning_starts=200, batch_size=128, n_demos=10, checkpoint_every=500, log_every=200)),
     ("quick", "state"): ({"dmc": 5_000, "*": 10_000}, dict(checkpoint_every=2_500, log_every=500)),
+    # cpu: the paper's 25 demos and CURL warm-up, the quick profile's small crops (README: Profiles)
+    ("cpu", "pixels"): ({"dmc": 20_000, "*": 20_000},
+                        {**_QUICK_PIXELS, "n_demos": 25, "contrastive_steps": 1600, "checkpoint_every": 2_000,
+                         "log_every": 1_000}),
+    ("cpu", "features"): ({"*": 20_000}, dict(learning_starts=1000, batch_size=128, checkpoint_every=2_000,
+                                              log_every=1_000)),
+    ("cpu", "state"): ({"dmc": 50_000, "*": 100_000}, dict(checkpoint_every=10_000, log_every=2_000)),
     # paper: DMC Table I at 500k simulator steps; Adroit/Sawyer at the 4M samples of the
     # paper's compute comparison (FERM's own budget was 40 hours per task and seed).
     ("paper", "pixels"): ({"dmc-sim": 500_000, "*": 4_000_000}, {}),

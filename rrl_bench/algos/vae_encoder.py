@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from rrl_bench import seeding
 from rrl_bench.agent import RunContext
 from rrl_bench.encoders.vae import VAETrainConfig
 from rrl_bench.profiles import Profile
@@ -12,6 +13,7 @@ from rrl_bench.tasks.spec import TaskSpec
 VAE_CONFIGS = {
     "smoke": VAETrainConfig(n_images=200, epochs=1),
     "quick": VAETrainConfig(n_images=4_000, epochs=3),
+    "cpu": VAETrainConfig(n_images=20_000, epochs=5),
     "paper": VAETrainConfig(n_images=1_000_000, epochs=10),
 }
 
@@ -28,7 +30,10 @@ def vae_entry(task: TaskSpec, profile: Profile, store_root: Path, progress: bool
 
         n = config_for(profile.name, task.id, pixels=True).n_demos
         demos = get_demos(task.id, n, seed=DEMO_SEED, cache_dir=Path(store_root) / "_demos")
-        expert = [(ep.seed, ep.actions) for ep in demos.episodes]
+        # a dataset episode has no reset seed (human door demos): its actions replay from the
+        # seed demo replay uses for it, which starts near, not at, the human's initial state
+        expert = [(ep.seed if ep.seed is not None else seeding.episode_seed(0, i, "replay"), ep.actions)
+                  for i, ep in enumerate(demos.episodes)]
     return ensure_vae(task.id, Path(store_root) / "_vae", VAE_CONFIGS[profile.name], expert_episodes=expert,
                       shadow_size=profile.shadow_size, progress=progress)
 

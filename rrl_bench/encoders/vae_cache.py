@@ -26,6 +26,8 @@ from rrl_bench.encoders.weights import state_sha256
 from rrl_bench.filelock import locked
 
 
+TRAIN_THREADS = 1  # fixed, so one cache key means one set of weights (see _train_entry)
+
 def code_version() -> str:
     """Hash of the code that collects the images and trains the VAE."""
     digest = hashlib.sha256(rrl_bench.__version__.encode())
@@ -73,14 +75,21 @@ def _train_entry(entry: Path, key: str, identity: dict, task_id: str, config: va
     frames, data_meta = vae_data.collect_images(task_id, config.n_images, config.seed, expert_episodes, recipe,
                                                 vae.IMAGE_SIZE, shadow_size, progress)
     collected = time.perf_counter()
-    model, history = vae.train(frames, config, device, progress)
+    # One thread whoever builds it (the driver on all cores or a pool worker on one): CPU
+    # reductions sum in a thread-dependent order, so the weights would depend on the build mode.
+    threads = torch.get_num_threads()
+    torch.set_num_threads(TRAIN_THREADS)
+    try:
+        model, history = vae.train(frames, config, device, progress)
+    finally:
+        torch.set_num_threads(threads)
     trained = time.perf_counter()
     state = {k: v.cpu() for k, v in model.state_dict().items()}
     torch.save(state, tmp / "weights.pt")
     vae.save_recon_grid(model, frames, tmp / "recon.png")
     meta = {
         "key": key, **identity, "data": data_meta, "history": history, "weights_sha256": state_sha256(state),
-        "device": device, "collect_s": round(collected - start, 3), "train_s": round(trained - collected, 3),
+        "device": device, "train_threads": TRAIN_THREADS, "collect_s": round(collected - start, 3), "train_s": round(trained - collected, 3),
         "train_s_per_1k_images_per_epoch": round((trained - collected) / config.epochs / config.n_images * 1000, 3),
     }
     (tmp / "meta.json").write_text(json.dumps(meta, indent=2))
