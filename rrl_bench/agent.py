@@ -16,7 +16,7 @@ import numpy as np
 
 from rrl_bench.methods import MethodSpec
 from rrl_bench.profiles import Profile
-from rrl_bench.store import RunSpec, atomic_write_text
+from rrl_bench.store import RunSpec, RunStore, atomic_write_text
 from rrl_bench.tasks.spec import TaskSpec
 
 
@@ -42,6 +42,11 @@ class RunContext:
     run_dir: Path
     device: str = "cpu"
     progress: ProgressFn = field(default=lambda phase, done, total: None)
+
+    @property
+    def store(self) -> RunStore:
+        """The run store, for the inputs runs share (store.demos_dir, store.vae_dir)."""
+        return RunStore.of_run_dir(self.run_dir)
 
     @property
     def train_dir(self) -> Path:

@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 # algorithm family -> (module, issue that provides it)
 ALGORITHMS: dict[str, tuple[str, str]] = {
     "random": ("rrl_bench.algos.random_policy", "[foundation]"),
-    "dapg": ("rrl_bench.algos.dapg", "[dapg]"),
-    "npg": ("rrl_bench.algos.dapg", "[dapg]"),
-    "bc": ("rrl_bench.algos.dapg", "[dapg]"),
-    "sac": ("rrl_bench.algos.sac", "[sac]"),
+    "dapg": ("rrl_bench.algos.dapg.trainer", "[dapg]"),
+    "npg": ("rrl_bench.algos.dapg.trainer", "[dapg]"),
+    "bc": ("rrl_bench.algos.dapg.trainer", "[dapg]"),
+    "sac": ("rrl_bench.algos.sac.trainer", "[sac]"),
 }
 
 

@@ -19,10 +19,10 @@ from tqdm import tqdm
 from rrl_bench._proc import die_with_parent
 from rrl_bench.methods import get_method
 from rrl_bench.profiles import PROFILES
-from rrl_bench.store import RunSpec
+from rrl_bench.demos.generate import DEMO_SEED
+from rrl_bench.store import RunSpec, RunStore
 from rrl_bench.tasks import get_task
 
-DEMO_SEED = 0  # one demo set per task, shared by every method (as the paper's 25 demos)
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class DemoSetInput:
     def build(self, store_root: Path, workers: int, progress: bool = True) -> None:
         from rrl_bench.demos import get_demos
 
-        get_demos(self.task, self.n, seed=DEMO_SEED, cache_dir=store_root / "_demos", workers=workers,
+        get_demos(self.task, self.n, seed=DEMO_SEED, cache_dir=RunStore(store_root).demos_dir, workers=workers,
                   progress=progress)
 
 
@@ -43,9 +43,9 @@ class VAEInput:
     profile: str
 
     def build(self, store_root: Path, workers: int, progress: bool = True) -> None:
-        from rrl_bench.algos.vae_encoder import vae_entry
+        from rrl_bench.algos.dapg.vae_encoder import vae_entry
 
-        vae_entry(get_task(self.task), PROFILES[self.profile], store_root, progress=progress)
+        vae_entry(get_task(self.task), PROFILES[self.profile], RunStore(store_root), progress=progress)
 
 
 def shared_inputs(spec: RunSpec) -> list:
@@ -55,16 +55,16 @@ def shared_inputs(spec: RunSpec) -> list:
         return [VAEInput(task.id, spec.profile)] if method.encoder == "vae" else []
     needs = []
     if method.algorithm in ("dapg", "bc") and method.demos:
-        from rrl_bench.algos.dapg import config_for
+        from rrl_bench.algos.dapg.trainer import config_for
 
         needs.append(DemoSetInput(task.id, config_for(spec.profile, task.id, method.needs_pixels).n_demos))
     elif method.algorithm == "sac" and method.demos:
-        from rrl_bench.algos.sac import input_kind
-        from rrl_bench.algos.sac_config import config_for
+        from rrl_bench.algos.sac.trainer import input_kind
+        from rrl_bench.algos.sac.config import config_for
 
         needs.append(DemoSetInput(task.id, config_for(spec.profile, task, input_kind(method.observations)).n_demos))
     if method.encoder == "vae":
-        from rrl_bench.algos.dapg import config_for
+        from rrl_bench.algos.dapg.trainer import config_for
 
         needs += [DemoSetInput(task.id, config_for(spec.profile, task.id, pixels=True).n_demos),
                   VAEInput(task.id, spec.profile)]

@@ -85,6 +85,21 @@ class RunStore:
     def run_dir(self, spec: RunSpec) -> Path:
         return self.root / "_store" / spec.run_id
 
+    @classmethod
+    def of_run_dir(cls, run_dir: Path | str) -> "RunStore":
+        """The store a run directory (<root>/_store/<run-id>) belongs to."""
+        return cls(Path(run_dir).parent.parent)
+
+    @property
+    def demos_dir(self) -> Path:
+        """Demo sets every run of a task shares (shared_inputs builds them before runs start)."""
+        return self.root / "_demos"
+
+    @property
+    def vae_dir(self) -> Path:
+        """Trained RRL(VAE) encoders, one per task and profile."""
+        return self.root / "_vae"
+
     def status(self, spec: RunSpec) -> dict:
         path = self.run_dir(spec) / "status.json"
         if not path.exists():

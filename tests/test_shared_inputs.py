@@ -1,6 +1,7 @@
 from rrl_bench import shared_inputs as si
-from rrl_bench.algos.dapg import config_for as dapg_config
-from rrl_bench.store import RunSpec
+from rrl_bench.algos.dapg.trainer import config_for as dapg_config
+from rrl_bench.demos.generate import DEMO_SEED
+from rrl_bench.store import RunSpec, RunStore
 
 QUICK_N = dapg_config("quick", "adroit/door", pixels=True).n_demos
 
@@ -35,12 +36,14 @@ def test_prepare_builds_each_input_once_demos_first(tmp_path, monkeypatch):
     assert all(isinstance(n, si.DemoSetInput) for n in built[:first_vae])
 
 
-def test_prepare_writes_the_demo_set_the_run_reads(tmp_path):
+def test_prepare_writes_the_demo_set_the_run_reads(tmp_path, monkeypatch):
     """The driver-built set lands in <store>/_demos under the name the run's get_demos looks for."""
     from rrl_bench.demos.generate import GenerateConfig, cache_filename
 
+    monkeypatch.setattr("rrl_bench.demos.generate.CHECKED_IN_DIR", tmp_path / "none")  # build, do not reuse
+
     [need] = si.prepare([spec("mjrl/reacher", "FERM", profile="smoke")], tmp_path, progress=False)
-    path = tmp_path / "_demos" / cache_filename(GenerateConfig("mjrl/reacher", need.n, seed=si.DEMO_SEED))
+    path = tmp_path / "_demos" / cache_filename(GenerateConfig("mjrl/reacher", need.n, seed=DEMO_SEED))
     assert path.is_file()
     mtime = path.stat().st_mtime_ns
     si.prepare([spec("mjrl/reacher", "FERM", profile="smoke")], tmp_path, progress=False)
@@ -54,8 +57,8 @@ def test_prepare_trains_vaes_in_parallel_workers_into_the_store(tmp_path):
     entries = sorted(p.parent for p in (tmp_path / "_vae").glob("*/meta.json"))
     assert len(entries) == 2 and all((e / "weights.pt").is_file() for e in entries)
     # what a run then asks for is exactly what was built: found, not trained again
-    from rrl_bench.algos.vae_encoder import vae_entry
+    from rrl_bench.algos.dapg.vae_encoder import vae_entry
     from rrl_bench.profiles import PROFILES
     from rrl_bench.tasks import get_task
 
-    assert vae_entry(get_task("mjrl/reacher"), PROFILES["smoke"], tmp_path) in entries
+    assert vae_entry(get_task("mjrl/reacher"), PROFILES["smoke"], RunStore(tmp_path)) in entries

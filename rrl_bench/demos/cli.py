@@ -82,7 +82,7 @@ def bc_probe(task_id, path, n, source, episodes, epochs, bc_seeds, as_json):
 
     import torch
 
-    from rrl_bench.demos.bc_probe import probe_demoset
+    from rrl_bench.algos.dapg.bc_probe import probe_demoset
     from rrl_bench.demos.format import load_demos
     from rrl_bench.demos.generate import _first, get_demos
 

@@ -26,7 +26,7 @@ varying push moves the arm further than white noise of the same std. It is seede
 (`episode_seed(seed, i, "noise")`), recorded in the set's `source["noise"]` and
 `metadata["action_noise"]`, and part of the cache key when on; a noise-free set has the
 same key (and content) as before noise existed. `DEFAULT_NOISE` gives each task's default,
-chosen by measurement with `python -m rrl_bench.demos.bc_probe`.
+chosen by measurement with `python -m rrl_bench.algos.dapg.bc_probe`.
 """
 from __future__ import annotations
 
@@ -53,6 +53,7 @@ from rrl_bench.demos.format import FORMAT_VERSION, DemoFormatError, DemoSet, loa
 from rrl_bench.tasks import get_task
 from rrl_bench.filelock import locked
 
+DEMO_SEED = 0  # one demo set per task, shared by every method (as the paper's 25 demos)
 GENERATOR_VERSION = 1  # bump when the rollout loop changes what is recorded
 CHECKED_IN_DIR = Path(__file__).resolve().parents[2] / "demos"
 
@@ -326,5 +327,5 @@ def rollout(env, expert, seed: int, info: dict | None = None, noise: ActionNoise
     return make_episode(states, proprio, actions, rewards, success, sim_states, seed=seed, info=info)
 
 
-__all__ = ["get_demos", "dataset_demos", "DATASETS", "generate_demos", "GenerateConfig", "ActionNoise", "NO_NOISE", "DEFAULT_NOISE", "ExpertError", "rollout", "cache_filename", "find_cached", "measure_expert",
+__all__ = ["get_demos", "DEMO_SEED", "dataset_demos", "DATASETS", "generate_demos", "GenerateConfig", "ActionNoise", "NO_NOISE", "DEFAULT_NOISE", "ExpertError", "rollout", "cache_filename", "find_cached", "measure_expert",
            "default_cache_dir", "CHECKED_IN_DIR"]

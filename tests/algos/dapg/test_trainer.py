@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from rrl_bench.agent import RunContext
-from rrl_bench.algos import dapg
+from rrl_bench.algos.dapg import trainer as dapg
 from rrl_bench.methods import get_method
 from rrl_bench.profiles import PROFILES
 from rrl_bench.store import RunSpec
@@ -73,9 +73,9 @@ def test_resume_after_kill_matches_uninterrupted_run(tmp_path, tiny_config, monk
 
 def test_dapg_demo_term_weight_and_scale():
     rng = np.random.default_rng(0)
-    from rrl_bench.algos.baseline import ValueBaseline
-    from rrl_bench.algos.gaussian_policy import GaussianMLP
-    from rrl_bench.algos.sampler import Path
+    from rrl_bench.algos.dapg.baseline import ValueBaseline
+    from rrl_bench.algos.dapg.policy import GaussianMLP
+    from rrl_bench.algos.dapg.sampler import Path
 
     cfg = dapg.DAPGConfig(iterations=1, trajectories=1)
     paths = [Path(rng.standard_normal((10, 3)).astype(np.float32), rng.standard_normal((10, 2)).astype(np.float32),

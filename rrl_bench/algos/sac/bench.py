@@ -21,10 +21,10 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from rrl_bench.agent import RunContext
-from rrl_bench.algos import sac
-from rrl_bench.algos.sac_config import config_for
-from rrl_bench.algos.sac_encoder import contrastive_warmup
-from rrl_bench.algos.sac_obs import SacTrainEnv
+from rrl_bench.algos.sac import trainer as sac
+from rrl_bench.algos.sac.config import config_for
+from rrl_bench.algos.sac.encoder import contrastive_warmup
+from rrl_bench.algos.sac.obs import SacTrainEnv
 from rrl_bench.encoders.bench import machine
 from rrl_bench.methods import get_method
 from rrl_bench.profiles import PROFILES

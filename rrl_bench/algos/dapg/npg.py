@@ -10,7 +10,7 @@ from typing import Callable
 
 import torch
 
-from rrl_bench.algos.gaussian_policy import GaussianMLP
+from rrl_bench.algos.dapg.policy import GaussianMLP
 
 
 def flat_grad(y: torch.Tensor, params, create_graph: bool = False) -> torch.Tensor:

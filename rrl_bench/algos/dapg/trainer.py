@@ -22,13 +22,14 @@ import numpy as np
 import torch
 
 from rrl_bench.agent import RunContext
-from rrl_bench.algos.baseline import ValueBaseline
-from rrl_bench.algos.bc import behaviour_clone
-from rrl_bench.algos.gae import discount_cumsum, gae
-from rrl_bench.algos.gaussian_policy import GaussianMLP
-from rrl_bench.algos.npg import npg_step, surrogate_gradient
-from rrl_bench.algos.observations import ObservationPipeline, build_feature_encoder
-from rrl_bench.algos.sampler import LockstepSampler
+from rrl_bench.algos.dapg.baseline import ValueBaseline
+from rrl_bench.algos.dapg.bc import behaviour_clone
+from rrl_bench.algos.dapg.gae import discount_cumsum, gae
+from rrl_bench.algos.dapg.policy import GaussianMLP
+from rrl_bench.algos.dapg.npg import npg_step, surrogate_gradient
+from rrl_bench.algos.dapg.observations import ObservationPipeline
+from rrl_bench.algos.features import build_feature_encoder
+from rrl_bench.algos.dapg.sampler import LockstepSampler
 from rrl_bench.evaluate import episode_success
 
 
@@ -105,7 +106,7 @@ def build_pipeline(ctx: RunContext) -> ObservationPipeline:
     encoder = None
     if "features" in ctx.method.observations:
         if ctx.method.encoder == "vae":
-            from rrl_bench.algos.vae_encoder import vae_for_run
+            from rrl_bench.algos.dapg.vae_encoder import vae_for_run
 
             encoder = vae_for_run(ctx)
         else:
@@ -127,10 +128,10 @@ def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[
         with np.load(cache) as f:
             return f["obs"], f["actions"], json.loads(str(f["provenance"]))
     from rrl_bench.demos import get_demos
+    from rrl_bench.demos.generate import DEMO_SEED
     from rrl_bench.demos.replay import render_demos
-    from rrl_bench.shared_inputs import DEMO_SEED
 
-    demos = get_demos(ctx.task.id, n, seed=DEMO_SEED, cache_dir=demo_cache_dir(ctx))
+    demos = get_demos(ctx.task.id, n, seed=DEMO_SEED, cache_dir=ctx.store.demos_dir)
     cap = ctx.profile.horizon_cap
     episodes = list(demos.episodes)[:n]
     lengths = [min(ep.length, cap) if cap else ep.length for ep in episodes]  # the last state has no action
@@ -152,10 +153,6 @@ def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[
     provenance = demos.provenance()
     _atomic_save_npz(cache, obs=obs, actions=actions, provenance=np.array(json.dumps(provenance)))
     return obs, actions, provenance
-
-
-def demo_cache_dir(ctx: RunContext):
-    return ctx.run_dir.parent.parent / "_demos"  # beside the run store, shared by every run
 
 
 def _atomic_save_npz(path, **arrays):

@@ -1,11 +1,11 @@
 """Can behaviour cloning imitate a task's demos? BC closed-loop success, before any DAPG run.
 
     rrl-bench demos bc-probe --task adroit/hammer          # the set runs use, paper's BC, 20 seeds
-    python -m rrl_bench.demos.bc_probe --task adroit/door --demos 25 --episodes 10
-    python -m rrl_bench.demos.bc_probe --task adroit/hammer --noise 0,0.1:0.9,0.2:0.5 --epochs 5,50 --bc-seeds 0,1
+    python -m rrl_bench.algos.dapg.bc_probe --task adroit/door --demos 25 --episodes 10
+    python -m rrl_bench.algos.dapg.bc_probe --task adroit/hammer --noise 0,0.1:0.9,0.2:0.5 --epochs 5,50 --bc-seeds 0,1
 
 For each action-noise scale (0 = clean expert rollouts; see generate.py on DART noise) it
-builds the demo set with get_demos, trains the DAPG warm start on it (rrl_bench.algos.bc:
+builds the demo set with get_demos, trains the DAPG warm start on it (rrl_bench.algos.dapg.bc:
 GaussianMLP (256, 256) on the state obs, MSE, batch 32, lr 1e-3) for each epoch count (5 is
 the paper's), and rolls the policy's mean action out on `--episodes` fresh reset seeds
 (never a demo's), for each BC seed. Success is the task's metric (goal steps >
@@ -21,8 +21,8 @@ import torch
 
 import rrl_bench
 from rrl_bench import seeding
-from rrl_bench.algos.bc import behaviour_clone
-from rrl_bench.algos.gaussian_policy import GaussianMLP
+from rrl_bench.algos.dapg.bc import behaviour_clone
+from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.demos.format import DemoSet
 from rrl_bench.demos.generate import NO_NOISE, ActionNoise, default_cache_dir, get_demos
 from rrl_bench.tasks import get_task

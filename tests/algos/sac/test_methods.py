@@ -11,12 +11,12 @@ from gymnasium import spaces
 
 import rrl_bench
 from rrl_bench.agent import RunContext
-from rrl_bench.algos import sac
-from rrl_bench.algos.sac_buffer import FrameReplayBuffer
-from rrl_bench.algos.sac_checkpoint import Checkpointer
-from rrl_bench.algos.sac_demos import prefill
-from rrl_bench.algos.sac_learner import RadSAC
-from rrl_bench.algos.sac_obs import ObservationView, resize_frames
+from rrl_bench.algos.sac import trainer as sac
+from rrl_bench.algos.sac.buffer import FrameReplayBuffer
+from rrl_bench.algos.sac.checkpoint import Checkpointer
+from rrl_bench.algos.sac.demos import prefill
+from rrl_bench.algos.sac.learner import RadSAC
+from rrl_bench.algos.sac.obs import ObservationView, resize_frames
 from rrl_bench.demos.format import DemoSet
 from rrl_bench.demos.generate import rollout
 from rrl_bench.demos.replay import render_demos

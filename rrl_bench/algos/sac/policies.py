@@ -21,7 +21,7 @@ from stable_baselines3.common.preprocessing import preprocess_obs
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.sac.policies import Actor, SACPolicy
 
-from rrl_bench.algos.sac_encoder import ConvEncoder, center_crop, projection
+from rrl_bench.algos.sac.encoder import ConvEncoder, center_crop, projection
 
 
 class PixelExtractor(BaseFeaturesExtractor):

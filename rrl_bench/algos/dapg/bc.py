@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from rrl_bench.algos.gaussian_policy import GaussianMLP
+from rrl_bench.algos.dapg.policy import GaussianMLP
 
 
 def behaviour_clone(policy: GaussianMLP, obs: np.ndarray, act: np.ndarray, epochs: int = 5, batch_size: int = 32,

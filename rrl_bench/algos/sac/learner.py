@@ -24,7 +24,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import polyak_update
 
-from rrl_bench.algos.sac_encoder import contrastive_warmup, soft_update
+from rrl_bench.algos.sac.encoder import contrastive_warmup, soft_update
 
 
 class RadSAC(SAC):

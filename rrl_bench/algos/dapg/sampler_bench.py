@@ -15,9 +15,10 @@ import click
 import numpy as np
 import torch
 
-from rrl_bench.algos.gaussian_policy import GaussianMLP
-from rrl_bench.algos.observations import ObservationPipeline, build_feature_encoder
-from rrl_bench.algos.sampler import LockstepSampler
+from rrl_bench.algos.dapg.policy import GaussianMLP
+from rrl_bench.algos.dapg.observations import ObservationPipeline
+from rrl_bench.algos.features import build_feature_encoder
+from rrl_bench.algos.dapg.sampler import LockstepSampler
 from rrl_bench.methods import MethodSpec
 from rrl_bench.tasks import get_task, make
 

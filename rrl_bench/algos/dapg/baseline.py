@@ -9,7 +9,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from rrl_bench.algos.gaussian_policy import mlp
+from rrl_bench.algos.dapg.policy import mlp
 
 
 class ValueBaseline(nn.Module):

@@ -5,8 +5,8 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from rrl_bench.algos.sac_encoder import center_crop
-from rrl_bench.algos.sac_policies import PixelExtractor, RadPolicy
+from rrl_bench.algos.sac.encoder import center_crop
+from rrl_bench.algos.sac.policies import PixelExtractor, RadPolicy
 
 SPACE = spaces.Dict({"pixels": spaces.Box(0, 255, (9, 20, 20), np.uint8),
                      "proprio": spaces.Box(-np.inf, np.inf, (4,), np.float32)})

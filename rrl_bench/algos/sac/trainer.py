@@ -14,8 +14,8 @@ The method record's `variant` option picks what differs; everything else is shar
              suites record "none" for encoder-free methods, which means the RAD run.
   features   frozen encoder features (ResNet34 by default), frame stack 3 (SAC+RRL)
   state      the privileged state vector
-Hyperparameters per profile: rrl_bench.algos.sac_config. Checkpoints and resume:
-rrl_bench.algos.sac_checkpoint (periodic ones carry the replay buffer).
+Hyperparameters per profile: rrl_bench.algos.sac.config. Checkpoints and resume:
+rrl_bench.algos.sac.checkpoint (periodic ones carry the replay buffer).
 """
 from __future__ import annotations
 
@@ -34,13 +34,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from rrl_bench.agent import RunContext, cpu_threads
-from rrl_bench.algos import sac_demos
-from rrl_bench.algos.sac_buffer import FrameReplayBuffer
-from rrl_bench.algos.sac_checkpoint import Checkpointer
-from rrl_bench.algos.sac_config import SacConfig, config_for
-from rrl_bench.algos.sac_learner import RadSAC
-from rrl_bench.algos.sac_obs import ObservationView, SacTrainEnv
-from rrl_bench.algos.sac_policies import PixelExtractor, RadPolicy, VectorExtractor
+from rrl_bench.algos.sac import demos as sac_demos
+from rrl_bench.algos.sac.buffer import FrameReplayBuffer
+from rrl_bench.algos.sac.checkpoint import Checkpointer
+from rrl_bench.algos.sac.config import SacConfig, config_for
+from rrl_bench.algos.sac.learner import RadSAC
+from rrl_bench.algos.sac.obs import ObservationView, SacTrainEnv
+from rrl_bench.algos.sac.policies import PixelExtractor, RadPolicy, VectorExtractor
 from rrl_bench.evaluate import episode_success
 from rrl_bench.tasks import make
 
@@ -56,7 +56,7 @@ def input_kind(observations: tuple[str, ...]) -> str:
 # -- building blocks -------------------------------------------------------------------
 def _frozen_encoder(ctx: RunContext):
     # Sized like RRL's (DAPG) encoder for the same profile, so SAC+RRL and RRL see the same features.
-    from rrl_bench.algos.observations import build_feature_encoder
+    from rrl_bench.algos.features import build_feature_encoder
 
     return build_feature_encoder(ctx.method.encoder, ctx.spec.encoder_weights, ctx.profile.image_size,
                                  device=ctx.device, seed=ctx.spec.seed)
@@ -129,11 +129,10 @@ def fixed_rad_weights(ctx: RunContext) -> tuple[dict | None, dict]:
             raise FileNotFoundError(f"Fixed RAD Encoder: encoder weights file {path} does not exist")
         return torch.load(path, weights_only=True), {"weights": "file", "source": str(path)}
     from rrl_bench.methods import get_method
-    from rrl_bench.store import RunStore
     from rrl_bench.tasks import get_task
 
     task_id, method_id = FIXED_RAD_SOURCE
-    store = RunStore(ctx.run_dir.parent.parent)
+    store = ctx.store
     spec = replace(ctx.spec, task=task_id, method=method_id)
     path = Checkpointer(store.run_dir(spec) / "train").latest("final")
     if path is None:  # train the source run first, in its own run directory

@@ -2,10 +2,10 @@ import numpy as np
 import pytest
 import torch
 
-from rrl_bench.algos.bc import behaviour_clone
-from rrl_bench.algos.gae import discount_cumsum, gae
-from rrl_bench.algos.gaussian_policy import GaussianMLP
-from rrl_bench.algos.npg import conjugate_gradient, fisher_vector_product, npg_step, surrogate_gradient
+from rrl_bench.algos.dapg.bc import behaviour_clone
+from rrl_bench.algos.dapg.gae import discount_cumsum, gae
+from rrl_bench.algos.dapg.policy import GaussianMLP
+from rrl_bench.algos.dapg.npg import conjugate_gradient, fisher_vector_product, npg_step, surrogate_gradient
 
 
 def _tiny_policy(seed=0):

@@ -7,6 +7,7 @@ from rrl_bench import seeding
 from rrl_bench.agent import RunContext
 from rrl_bench.encoders.vae import VAETrainConfig
 from rrl_bench.profiles import Profile
+from rrl_bench.store import RunStore
 from rrl_bench.tasks.spec import TaskSpec
 
 # The paper: 1M images, 10 epochs. Smaller profiles shrink the data set, not the recipe.
@@ -18,28 +19,28 @@ VAE_CONFIGS = {
 }
 
 
-def vae_entry(task: TaskSpec, profile: Profile, store_root: Path, progress: bool = False) -> Path:
-    """The task's cached VAE under <store_root>/_vae, trained first if absent."""
+def vae_entry(task: TaskSpec, profile: Profile, store: RunStore, progress: bool = False) -> Path:
+    """The task's cached VAE in the store's VAE folder, trained first if absent."""
     from rrl_bench.encoders.vae_cache import ensure_vae
 
     expert = None
     if task.family != "dmc":  # the recipe's expert quarter replays the task's demos with noise
-        from rrl_bench.algos.dapg import config_for
+        from rrl_bench.algos.dapg.trainer import config_for
         from rrl_bench.demos import get_demos
-        from rrl_bench.shared_inputs import DEMO_SEED
+        from rrl_bench.demos.generate import DEMO_SEED
 
         n = config_for(profile.name, task.id, pixels=True).n_demos
-        demos = get_demos(task.id, n, seed=DEMO_SEED, cache_dir=Path(store_root) / "_demos")
+        demos = get_demos(task.id, n, seed=DEMO_SEED, cache_dir=store.demos_dir)
         # a dataset episode has no reset seed (human door demos): its actions replay from the
         # seed demo replay uses for it, which starts near, not at, the human's initial state
         expert = [(ep.seed if ep.seed is not None else seeding.episode_seed(0, i, "replay"), ep.actions)
                   for i, ep in enumerate(demos.episodes)]
-    return ensure_vae(task.id, Path(store_root) / "_vae", VAE_CONFIGS[profile.name], expert_episodes=expert,
+    return ensure_vae(task.id, store.vae_dir, VAE_CONFIGS[profile.name], expert_episodes=expert,
                       shadow_size=profile.shadow_size, progress=progress)
 
 
 def vae_for_run(ctx: RunContext):
     from rrl_bench.encoders import build_encoder
 
-    entry = vae_entry(ctx.task, ctx.profile, ctx.run_dir.parent.parent)
+    entry = vae_entry(ctx.task, ctx.profile, ctx.store)
     return build_encoder("vae", weights=entry, device=ctx.device)

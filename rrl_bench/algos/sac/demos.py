@@ -12,9 +12,9 @@ import time
 
 import numpy as np
 
-from rrl_bench.algos.sac_buffer import FrameReplayBuffer
-from rrl_bench.algos.sac_obs import ObservationView, resize_frames
-from rrl_bench.shared_inputs import DEMO_SEED
+from rrl_bench.algos.sac.buffer import FrameReplayBuffer
+from rrl_bench.algos.sac.obs import ObservationView, resize_frames
+from rrl_bench.demos.generate import DEMO_SEED
 
 _FIELDS = {"proprio": "proprio", "state": "states"}
 
@@ -66,4 +66,4 @@ def load_demos(ctx, n: int):
     """The task's demo set (generated and cached beside the run store on first use)."""
     from rrl_bench.demos import get_demos
 
-    return get_demos(ctx.task.id, n, seed=DEMO_SEED, cache_dir=ctx.run_dir.parent.parent / "_demos")
+    return get_demos(ctx.task.id, n, seed=DEMO_SEED, cache_dir=ctx.store.demos_dir)

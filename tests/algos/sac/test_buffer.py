@@ -6,9 +6,9 @@ import pytest
 import torch
 from gymnasium import spaces
 
-from rrl_bench.algos.sac_buffer import FrameReplayBuffer, random_crop
-from rrl_bench.algos.sac_encoder import ConvEncoder, contrastive_warmup
-from rrl_bench.algos.sac_obs import ObservationView
+from rrl_bench.algos.sac.buffer import FrameReplayBuffer, random_crop
+from rrl_bench.algos.sac.encoder import ConvEncoder, contrastive_warmup
+from rrl_bench.algos.sac.obs import ObservationView
 
 K = 3
 
