@@ -15,21 +15,32 @@ def _fail(msg: str, code: int) -> None:
 
 
 @click.command("report")
-@click.argument("path", metavar="RUNS_OR_SUITE_DIR", type=click.Path(exists=True, path_type=Path))
+@click.argument("paths", metavar="RUNS_OR_SUITE_DIR...", nargs=-1, required=True,
+                type=click.Path(exists=True, path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="output folder (default: <suite dir>/report); only with a single suite")
+              help="output folder (default: <suite dir>/report); needed when joining")
+@click.option("--join", "join_all", is_flag=True,
+              help="join every suite under the paths into one report (implied by several paths)")
+@click.option("--name", default=None, help="name of a joined report (its suite id is <name>-<profile>)")
 @click.option("--no-gallery", is_flag=True, help="skip rendering the distractor gallery")
 @click.option("--reps", default=2000, show_default=True, type=click.IntRange(100, 100_000),
               help="bootstrap replicates")
-def report(path, out_dir, no_gallery, reps):
-    """Write index.html, report.md and results.json for a suite directory, or for every suite in a run store."""
+def report(paths, out_dir, join_all, name, no_gallery, reps):
+    """Write index.html, report.md, results.json and headline.png for a suite directory, for every suite
+    in a run store, or for several suites (results files, suite directories) joined into one report."""
     from rrl_bench.report import write_report
     from rrl_bench.report.load import suite_dirs
 
     try:
-        dirs = suite_dirs(path)
+        if len(paths) > 1 or join_all or name:
+            if not out_dir:
+                raise ReportInputError("joining suites into one report needs --out")
+            click.echo(write_report(list(paths), out_dir, gallery=not no_gallery, reps=reps, name=name))
+            return
+        dirs = suite_dirs(paths[0])
         if out_dir and len(dirs) > 1:
-            raise ReportInputError(f"{path} holds {len(dirs)} suites; --out needs a single suite directory")
+            raise ReportInputError(f"{paths[0]} holds {len(dirs)} suites; --out needs a single suite directory "
+                                   "(or --join to join them into one report)")
         for d in dirs:
             click.echo(write_report(d, out_dir, gallery=not no_gallery, reps=reps))
     except ReportInputError as exc:

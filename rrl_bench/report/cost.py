@@ -112,4 +112,5 @@ def run_cost(run: dict, store_root, suite_device: str) -> RunCost:
 
 def suite_costs(results: dict, store_root) -> list[RunCost]:
     dev = (results.get("provenance") or {}).get("device") or "unknown device"
-    return [run_cost(r, store_root, dev) for r in results["runs"] if r.get("status") == "done"]
+    # a joined report (load.join) records each run's own source machine
+    return [run_cost(r, store_root, r.get("source_device") or dev) for r in results["runs"] if r.get("status") == "done"]

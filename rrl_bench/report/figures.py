@@ -71,7 +71,7 @@ def _curve_xy(rows: list[dict], metric: str):
     return (x[ok], y[ok]) if ok.sum() >= 1 else None
 
 
-def learning_curves(results: dict, store_root) -> Figure | None:
+def _curves_by_task(results: dict, store_root) -> tuple[dict[str, dict[GroupKey, list]], dict[str, str]]:
     by_task: dict[str, dict[GroupKey, list]] = {}
     metrics: dict[str, str] = {}
     for run in results["runs"]:
@@ -82,28 +82,38 @@ def learning_curves(results: dict, store_root) -> Figure | None:
         key = group_key(run)
         metrics[key.task] = metric
         by_task.setdefault(key.task, {}).setdefault(key, []).append(xy)
+    return by_task, metrics
+
+
+def _draw_curves(ax, task: str, groups: dict[GroupKey, list], metric: str, colours: dict, legend: bool = True) -> None:
+    for key, curves in sorted(groups.items()):
+        end = min(x[-1] for x, _ in curves)
+        grid = np.linspace(min(x[0] for x, _ in curves), end, 50) if end > 0 else np.array([0.0])
+        ys = np.stack([np.interp(grid, x, y) for x, y in curves])
+        c = colours[key.method_label]
+        few = max(len(x) for x, _ in curves) < 3  # a line needs points to be seen
+        ax.plot(grid, ys.mean(0), color=c, label=f"{key.method_label} (n={len(curves)})", marker="o" if few else None,
+                markevery=[0, len(grid) - 1] if few else None)
+        if len(curves) > 1:
+            ax.fill_between(grid, ys.min(0), ys.max(0), color=c, alpha=0.2)
+    ax.set_title(task)
+    if metric == "success":
+        ax.set_ylim(-3, 103)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel(_y_label(metric) + " (training rollouts)")
+    ax.grid(alpha=0.3)
+    if legend:
+        ax.legend(fontsize=7)
+
+
+def learning_curves(results: dict, store_root) -> Figure | None:
+    by_task, metrics = _curves_by_task(results, store_root)
     if not by_task:
         return None
     colours = _colours(k.method_label for g in by_task.values() for k in g)
     fig, axes = _grid(len(by_task))
     for ax, task in zip(axes, sorted(by_task)):
-        for key, curves in sorted(by_task[task].items()):
-            end = min(x[-1] for x, _ in curves)
-            grid = np.linspace(min(x[0] for x, _ in curves), end, 50) if end > 0 else np.array([0.0])
-            ys = np.stack([np.interp(grid, x, y) for x, y in curves])
-            c = colours[key.method_label]
-            few = max(len(x) for x, _ in curves) < 3  # a line needs points to be seen
-            ax.plot(grid, ys.mean(0), color=c, label=f"{key.method_label} (n={len(curves)})", marker="o" if few else None,
-                    markevery=[0, len(grid) - 1] if few else None)
-            if len(curves) > 1:
-                ax.fill_between(grid, ys.min(0), ys.max(0), color=c, alpha=0.2)
-        ax.set_title(task)
-        if metrics[task] == "success":
-            ax.set_ylim(-3, 103)
-        ax.set_xlabel("env steps")
-        ax.set_ylabel(_y_label(metrics[task]) + " (training rollouts)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        _draw_curves(ax, task, by_task[task], metrics[task], colours)
     fig.tight_layout()
     return Figure("learning-curves", "Learning curves",
                   "Training-rollout score against env steps per task: mean over seeds, band min to max (paper Figure 4).",
@@ -111,34 +121,46 @@ def learning_curves(results: dict, store_root) -> Figure | None:
 
 
 # -- per-condition bars ---------------------------------------------------------------------
-def _bars(rows, title: str, fig_id: str, caption: str, zero_line: bool) -> Figure | None:
+def _bar_width(rows) -> float:
+    return max(4.2, 0.75 * len({r.condition for r in rows}) + 1.5)
+
+
+def _draw_bars(ax, task: str, trs: list, colours: dict, zero_line: bool) -> None:
+    conds = list(dict.fromkeys(r.condition for r in trs))
+    methods = sorted({r.key.method_label for r in trs})
+    width = 0.8 / len(methods)
+    for j, m in enumerate(methods):
+        mine = [r for r in trs if r.key.method_label == m]
+        xs = [conds.index(r.condition) + (j - (len(methods) - 1) / 2) * width for r in mine]
+        err = [[r.estimate.mean - r.estimate.ci_low for r in mine], [r.estimate.ci_high - r.estimate.mean for r in mine]]
+        ax.bar(xs, [r.estimate.mean for r in mine], width, yerr=err, capsize=2, color=colours[m], label=m)
+    ax.set_xticks(range(len(conds)), conds, rotation=30, ha="right", fontsize=8)
+    ax.set_title(task)
+    ax.set_ylabel(_y_label(trs[0].metric) + (" - clean" if zero_line else ""))
+    if zero_line:
+        ax.axhline(0, color="black", lw=0.8)
+        if all(r.estimate.ci_low == r.estimate.ci_high == 0 for r in trs):
+            ax.set_ylim(-10, 10)  # all zero: show a readable band rather than +-0.05
+    elif trs[0].metric == "success":
+        ax.set_ylim(0, 103)
+    ax.grid(axis="y", alpha=0.3)
+
+
+def _by_task(rows) -> dict[str, list]:
     by_task: dict[str, list] = {}
     for r in rows:
         by_task.setdefault(r.key.task, []).append(r)
+    return by_task
+
+
+def _bars(rows, title: str, fig_id: str, caption: str, zero_line: bool) -> Figure | None:
+    by_task = _by_task(rows)
     if not by_task:
         return None
     colours = _colours(r.key.method_label for r in rows)
-    fig, axes = _grid(len(by_task), width=max(4.2, 0.75 * len({r.condition for r in rows}) + 1.5))
+    fig, axes = _grid(len(by_task), width=_bar_width(rows))
     for ax, task in zip(axes, sorted(by_task)):
-        trs = by_task[task]
-        conds = list(dict.fromkeys(r.condition for r in trs))
-        methods = sorted({r.key.method_label for r in trs})
-        width = 0.8 / len(methods)
-        for j, m in enumerate(methods):
-            mine = [r for r in trs if r.key.method_label == m]
-            xs = [conds.index(r.condition) + (j - (len(methods) - 1) / 2) * width for r in mine]
-            err = [[r.estimate.mean - r.estimate.ci_low for r in mine], [r.estimate.ci_high - r.estimate.mean for r in mine]]
-            ax.bar(xs, [r.estimate.mean for r in mine], width, yerr=err, capsize=2, color=colours[m], label=m)
-        ax.set_xticks(range(len(conds)), conds, rotation=30, ha="right", fontsize=8)
-        ax.set_title(task)
-        ax.set_ylabel(_y_label(trs[0].metric) + (" - clean" if zero_line else ""))
-        if zero_line:
-            ax.axhline(0, color="black", lw=0.8)
-            if all(r.estimate.ci_low == r.estimate.ci_high == 0 for r in trs):
-                ax.set_ylim(-10, 10)  # all zero: show a readable band rather than +-0.05
-        elif trs[0].metric == "success":
-            ax.set_ylim(0, 103)
-        ax.grid(axis="y", alpha=0.3)
+        _draw_bars(ax, task, by_task[task], colours, zero_line)
     handles = [plt.Rectangle((0, 0), 1, 1, color=colours[m]) for m in colours]
     fig.legend(handles, list(colours), loc="upper center", ncol=min(len(colours), 6), fontsize=8,
                bbox_to_anchor=(0.5, 1.0), frameon=False)
@@ -216,6 +238,47 @@ def compute_cost(costs: list[RunCost]) -> Figure | None:
                   f"Training seconds per phase, measured and projected linearly to {PROJECT_STEPS / 1e6:g}M env steps, "
                   "mean over runs (paper Figure 5 left). Hatched phases (simulate, render) are left out of the "
                   "paper's compute definition.", _png(fig))
+
+
+# -- headline ---------------------------------------------------------------------------------------
+def headline(results: dict, store_root, agg: Aggregate) -> Figure | None:
+    """One PNG for a README: learning curves per task (top row), robustness bars per task (bottom row).
+
+    One colour per method across both rows; the robustness row holds the tasks evaluated under
+    a condition other than clean. None when there is neither a curve nor a robustness row.
+    """
+    curves, metrics = _curves_by_task(results, store_root)
+    drops = _by_task([r for r in agg.robustness if r.condition != CLEAN])
+    if not curves and not drops:
+        return None
+    labels = [k.method_label for g in curves.values() for k in g] + [r.key.method_label for rs in drops.values()
+                                                                       for r in rs]
+    colours = _colours(labels)
+    panel_w = [4.2] * len(curves), [_bar_width(rs) for rs in drops.values()]
+    width = max(sum(panel_w[0]), sum(panel_w[1]), 6.0)
+    rows = [r for r in (curves, drops) if r]
+    fig = plt.figure(figsize=(width, 3.6 * len(rows) + 0.5), layout="constrained")
+    subs = fig.subfigures(len(rows), 1, squeeze=False)[:, 0]
+    k = 0
+    if curves:
+        axes = subs[k].subplots(1, len(curves), squeeze=False)[0]
+        for ax, task in zip(axes, sorted(curves)):
+            _draw_curves(ax, task, curves[task], metrics[task], colours, legend=False)
+        subs[k].suptitle("Learning curves: training-rollout score vs env steps (mean over seeds, band min-max)",
+                         fontsize=10)
+        k += 1
+    if drops:
+        axes = subs[k].subplots(1, len(drops), squeeze=False)[0]
+        for ax, task in zip(axes, sorted(drops)):
+            _draw_bars(ax, task, drops[task], colours, True)
+        subs[k].suptitle("Robustness: score under each condition minus clean, 95% bootstrap interval", fontsize=10)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=colours[m]) for m in colours]
+    fig.legend(handles, list(colours), loc="outside lower center", ncol=min(len(colours), 6), fontsize=8,
+               frameon=False)
+    return Figure("headline", "Headline: learning and robustness",
+                  "Top: training-rollout score against env steps per task (paper Figure 4). Bottom: score under each "
+                  "condition minus clean, paired by seed and evaluation episode, 95% bootstrap interval (Figure 5).",
+                  _png(fig))
 
 
 def all_figures(results: dict, store_root, agg: Aggregate, costs: list[RunCost]) -> list[Figure]:

@@ -6,6 +6,7 @@ and `leaderboard add` read; both also accept a raw suite results.json and aggreg
 from __future__ import annotations
 
 from rrl_bench.report.aggregate import Aggregate, aggregate
+from rrl_bench.report.claims import check_claims
 from rrl_bench.report.cost import RunCost, suite_costs
 
 KIND = "rrl-bench-summary"
@@ -17,7 +18,7 @@ def unofficial_reasons(results: dict) -> list[str]:
     from rrl_bench.profiles import PROFILES
 
     reasons = []
-    for prof in sorted({r["profile"] for r in results["runs"]} | {results["profile"]}):
+    for prof in sorted({r["profile"] for r in results["runs"]} | set(results.get("profiles") or [results["profile"]])):
         p = PROFILES.get(prof)
         if p is None:
             reasons.append(f"unknown profile {prof!r}")
@@ -51,6 +52,8 @@ def build(results: dict, store_root, reps: int = 2000) -> tuple[dict, Aggregate,
         "iqm": [r.to_dict() for r in agg.iqm],
         "cost": [c.to_dict() for c in costs],
         "excluded": list(agg.excluded), "failures": dict(results.get("failures") or {}),
+        "sources": list(results.get("sources") or []),
+        "claims": [c.to_dict() for c in check_claims(results, costs, reps=reps)],
     }
     return summary, agg, costs
 

@@ -45,8 +45,10 @@ def _by_condition(rows: list[dict], conditions: list[str], digits: int = 1) -> t
 
 def scores_table(summary: dict) -> Table:
     header, rows = _by_condition(summary["scores"], summary["conditions"])
+    eps = summary.get("eval_episodes")
+    eps = " or ".join(map(str, eps)) + " (by suite)" if isinstance(eps, list) else eps
     return Table("scores", "Scores", "Mean over seeds [95% bootstrap interval]; success in % of evaluation "
-                 f"episodes, return for DMC; {summary.get('eval_episodes')} episodes per condition.", header, rows)
+                 f"episodes, return for DMC; {eps} episodes per condition.", header, rows)
 
 
 def robustness_table(summary: dict) -> Table:
@@ -100,6 +102,31 @@ def cost_table(summary: dict) -> Table:
                  tuple(rows))
 
 
+def claims_table(summary: dict) -> Table:
+    from rrl_bench.report.claims import CLAIMS, MARGIN, OVERALL, STRUGGLE
+
+    rows = []
+    for c in summary.get("claims") or []:
+        statement, paper = CLAIMS[c["claim"]]
+        overall = c["scope"] == OVERALL
+        rows.append((f"({c['claim']}) {statement}" if overall else f"({c['claim']})", paper if overall else "",
+                     c["scope"] + (f", {c['part']}" if c.get("part") else ""),
+                     c["text"] or "-", c["verdict"],
+                     "; ".join(x for x in (c["note"], f"rule: {c['rule']}" if overall else "") if x)))
+    return Table("claims", "The paper's claims at this scale",
+                 "Measured: mean over seeds [95% bootstrap interval]; a difference is paired by training seed and "
+                 "evaluation episode; 'struggles' = clean success interval below "
+                 f"{STRUGGLE:g}%, 'approaches' = within {MARGIN:g} points. RRL is RRL(EfficientNet-Lite0) where run, "
+                 "else RRL (the paper: ResNet34). Our setting differs from the paper's in encoder, demonstrations and "
+                 f"budget (profile {summary['profile']}; the paper: Table II, 4M+ samples); rules per verdict in "
+                 "rrl_bench/report/claims.py.", ("claim", "paper", "scope", "measured [95% CI]", "verdict", "note"),
+                 tuple(rows))
+
+
+def _measured_claims(summary: dict) -> bool:
+    return any(c["verdict"] != "not measured" for c in summary.get("claims") or [])
+
+
 def provenance_rows(summary: dict) -> tuple[tuple[str, str], ...]:
     p = summary.get("provenance") or {}
     items = [("suite", f"{summary['suite']} ({summary['suite_id']})"), ("profile", summary["profile"]),
@@ -115,6 +142,15 @@ def provenance_rows(summary: dict) -> tuple[tuple[str, str], ...]:
              ("created", f"{summary.get('created')}; the last `rrl-bench run` took {fmt(summary.get('wall_seconds'))} s "
                          f"and executed {summary.get('runs_executed')} of {summary.get('n_runs')} runs "
                          "(the others were already done)")]
+    sources = summary.get("sources") or []
+    if len(sources) > 1:
+        items[-1] = ("created", f"{summary.get('created')} (latest source); {len(sources)} sources joined")
+        items += [(f"source {i + 1}", f"{s['path']}: {s['suite_id']}, {s['n_runs']} runs, created {s.get('created')}, "
+                                      f"the last run took {fmt(s.get('wall_seconds'))} s and executed "
+                                      f"{s.get('runs_executed')}; git {s.get('git_commit') or 'unknown'}, host "
+                                      f"{s.get('host')}") for i, s in enumerate(sources)]
+    elif sources:
+        items.append(("source", sources[0]["path"]))
     if summary["failures"]:
         items.append(("failed runs", "; ".join(f"{k}: {v}" for k, v in summary["failures"].items())))
     if summary["excluded"]:
@@ -123,7 +159,8 @@ def provenance_rows(summary: dict) -> tuple[tuple[str, str], ...]:
 
 
 def all_tables(summary: dict) -> list[Table]:
-    tables = [scores_table(summary)]
+    tables = [claims_table(summary)] if _measured_claims(summary) else []
+    tables.append(scores_table(summary))
     if summary["robustness"]:
         tables.append(robustness_table(summary))
     if summary["iqm"]:

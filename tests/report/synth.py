@@ -14,11 +14,12 @@ import numpy as np
 
 from rrl_bench.store import RunSpec
 
-VISUAL_DROP = {"RRL": 0.05, "FERM": 0.3, "DAPG(State)": 0.0, "RRL(VAE)": 0.2}
-BASE = {"RRL": 0.8, "FERM": 0.5, "DAPG(State)": 0.9, "RRL(VAE)": 0.4}
+VISUAL_DROP = {"RRL": 0.05, "FERM": 0.3, "DAPG(State)": 0.0, "RRL(VAE)": 0.2, "RRL(EfficientNet-Lite0)": 0.05,
+               "NPG(State)": 0.0}
+BASE = {"RRL": 0.8, "FERM": 0.5, "DAPG(State)": 0.9, "RRL(VAE)": 0.4, "RRL(EfficientNet-Lite0)": 0.8, "NPG(State)": 0.05}
 
 
-def _episodes(rng, task: str, method: str, cond: str, n: int) -> dict:
+def _episodes(rng, task: str, method: str, cond: str, n: int, BASE=BASE, VISUAL_DROP=VISUAL_DROP) -> dict:
     seeds = [1000 + i for i in range(n)]  # the same evaluation seeds for every method and condition
     if task.startswith("dmc/"):
         mean = 1000 * BASE[method] - (0 if cond == "clean" else 1000 * VISUAL_DROP[method])
@@ -38,18 +39,20 @@ def _episodes(rng, task: str, method: str, cond: str, n: int) -> dict:
         "seconds": {"simulate": 0.5, "render": 1.5, "act": 0.25, "total": 2.5}}
 
 
-def _curve(path: Path, style: str, method: str, rng) -> None:
+def _curve(path: Path, style: str, method: str, rng, base: float = None, t: float = 1.0) -> None:
+    """`t` scales the learning phases' seconds (not simulate and render)."""
     rows = []
+    base = BASE[method] if base is None else base
     for k in range(1, 11):
-        frac = BASE[method] * (1 - np.exp(-k / 3))
+        frac = base * (1 - np.exp(-k / 3))
         if style == "sac":
             rows.append({"env_steps": 1000 * k, "sim_steps": 4000 * k, "episodes": 5 * k, "return": 1000 * frac,
                          "success": "", "updates": 500 * k, "simulate_s": 1.0, "render_s": 2.0, "encode_s": 0.0,
-                         "update_s": 4.0, "wall_s": 7.5})
+                         "update_s": 4.0 * t, "wall_s": 3.0 + 4.5 * t})
         else:
             rows.append({"iteration": k, "samples": 400 * k, "success_pct": 100 * frac + rng.normal(0, 2),
-                         "mean_return": 50 * frac, "simulate_s": 0.5, "render_s": 1.0, "encode_s": 2.0,
-                         "policy_s": 0.25, "update_s": 0.25, "iteration_s": 4.5, "alpha": 0.1})
+                         "mean_return": 50 * frac, "simulate_s": 0.5, "render_s": 1.0, "encode_s": 2.0 * t,
+                         "policy_s": 0.25 * t, "update_s": 0.25 * t, "iteration_s": 1.5 + 3.0 * t, "alpha": 0.1})
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -60,8 +63,15 @@ def _curve(path: Path, style: str, method: str, rng) -> None:
 def make_suite(root, *, suite: str = "synth", profile: str = "quick", tasks=("adroit/door", "adroit/pen"),
                methods=("RRL", "FERM", "DAPG(State)"), seeds=(0, 1, 2), conditions=("clean", "light-position",
                                                                                "object-color"),
-               episodes: int = 8, weights: str = "imagenet", seed: int = 0, failed: tuple = ()) -> Path:
-    """Write <root>/_store/... and <root>/<suite>-<profile>/results.json; returns the results path."""
+               episodes: int = 8, weights: str = "imagenet", seed: int = 0, failed: tuple = (), base: dict = None,
+               drop: dict = None, seconds: dict = None, prov: dict = None) -> Path:
+    """Write <root>/_store/... and <root>/<suite>-<profile>/results.json; returns the results path.
+
+    base / drop: {method: clean success probability / its loss under a non-clean condition},
+    overriding BASE / VISUAL_DROP; seconds: {method: factor on its learning seconds};
+    prov: {method: extra provenance, e.g. flops_per_image}.
+    """
+    base, drop = {**BASE, **(base or {})}, {**VISUAL_DROP, **(drop or {})}
     from rrl_bench.methods import METHODS
 
     root = Path(root)
@@ -75,16 +85,17 @@ def make_suite(root, *, suite: str = "synth", profile: str = "quick", tasks=("ad
                 spec = RunSpec(task, method, s, profile, w, "0.1.0")
                 run_dir = root / "_store" / spec.run_id
                 style = "sac" if spec_m.algorithm == "sac" else "dapg"
-                _curve(run_dir / "train" / "curve.csv", style, method, rng)
-                prov = {"algorithm": spec_m.algorithm, "encoder": spec_m.encoder, "weights": w}
+                _curve(run_dir / "train" / "curve.csv", style, method, rng, base[method], (seconds or {}).get(method, 1.0))
+                run_prov = {"algorithm": spec_m.algorithm, "encoder": spec_m.encoder, "weights": w}
                 if spec_m.encoder:
-                    prov.update({"device": "cpu", "flops_per_image": 3.6e9, "feature_dim": 512, "input_size": 224})
+                    run_prov.update({"device": "cpu", "flops_per_image": 3.6e9, "feature_dim": 512, "input_size": 224})
+                run_prov.update((prov or {}).get(method, {}))
                 status = "failed" if (task, method, s) in failed else "done"
                 runs.append({"run_id": spec.run_id, "task": task, "method": method, "seed": s, "profile": profile,
-                             "encoder_weights": w, "code_version": "0.1.0", "status": status, "provenance": prov,
+                             "encoder_weights": w, "code_version": "0.1.0", "status": status, "provenance": run_prov,
                              "curve": str((run_dir / "train" / "curve.csv").relative_to(root)),
                              "conditions": {} if status != "done" else
-                             {c: _episodes(rng, task, method, c, episodes) for c in conditions}})
+                             {c: _episodes(rng, task, method, c, episodes, base, drop) for c in conditions}})
     results = {"suite": suite, "suite_id": f"{suite}-{profile}", "profile": profile, "conditions": list(conditions),
                "eval_episodes": episodes, "encoder_weights": weights,
                "provenance": {"code_version": "0.1.0", "git_commit": "abc1234", "python": "3.11", "mujoco": "3.3.0",

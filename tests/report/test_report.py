@@ -20,7 +20,7 @@ CHROME_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
 PROBE = ("<script>window.addEventListener('load',()=>{for(const i of document.images){"
          "i.setAttribute('data-natural-width',i.naturalWidth);i.setAttribute('data-complete',i.complete)}"
          "document.body.setAttribute('data-probed','1')});</script>")
-FIGURES = {"learning-curves", "condition-scores", "robustness", "iqm", "compute-cost"}
+FIGURES = {"headline", "learning-curves", "condition-scores", "robustness", "iqm", "compute-cost"}
 
 
 @pytest.fixture(scope="module")
