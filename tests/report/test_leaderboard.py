@@ -112,3 +112,47 @@ def test_committed_leaderboard_holds_the_paper_rows():
     assert len(want) == 6 * 6 * 2 + 4
     cup = next(r for r in committed if r["task"] == "dmc/cup-catch" and r["method"] == "RAD" and r["env_steps"] == 1e5)
     assert (cup["mean"], cup["ci_low"], cup["ci_high"], cup["source"]) == (840.0, 661.0, 1019.0, "paper")
+
+
+@pytest.fixture
+def cpu_profile(monkeypatch):
+    """The `cpu` profile (official); a stand-in where this checkout's profiles do not have it yet."""
+    from rrl_bench.profiles import PROFILES, Profile
+
+    if "cpu" not in PROFILES:
+        monkeypatch.setitem(PROFILES, "cpu", Profile("cpu", "stand-in", 25, 128, None, True, 0))
+    assert PROFILES["cpu"].official
+
+
+def test_joined_reference_rows_are_official_and_show_beside_the_papers(cpu_profile, tmp_path):
+    root = tmp_path / "reference"
+    methods = ("RRL(EfficientNet-Lite0)", "DAPG(State)")
+    make_suite(root, suite="door", profile="cpu", tasks=("adroit/door",), methods=methods, seed=1)
+    make_suite(root, suite="hammer", profile="cpu", tasks=("adroit/hammer",), methods=methods, seed=2)
+    res = CliRunner().invoke(main, ["report", str(root), "--join", "--name", "reference", "--out",
+                                    str(root / "report"), "--no-gallery", "--reps", "200"])
+    assert res.exit_code == 0, res.output
+    board = tmp_path / "lb.csv"
+    assert _cli("add-paper", "--file", board).exit_code == 0
+    res = _cli("add", root / "report" / "results.json", "--file", board)  # no --allow-unofficial needed
+    assert res.exit_code == 0, res.output
+    ours = [r for r in lb.read(board) if r["suite"] == "reference-cpu"]
+    assert len(ours) == 2 * 2 * 3 and {r["source"] for r in ours} == {"rrl-bench"}
+    rrl = next(r for r in ours if (r["task"], r["method"], r["condition"]) == ("adroit/door", methods[0], "clean"))
+    assert (rrl["weights"], rrl["n_seeds"], rrl["encoder"]) == ("imagenet", 3, "efficientnet_lite0")
+    res = _cli("show", "--file", board, "--task", "adroit/door", "--condition", "clean")
+    lines = [ln for ln in res.output.splitlines() if ln.startswith("| ") and "rank" not in ln]
+    cells = [[c.strip() for c in ln.split("|")[1:-1]] for ln in lines]
+    assert {(c[4], c[10]) for c in cells} == {("RRL", "paper"), (methods[0], "rrl-bench"), ("DAPG(State)", "rrl-bench")}
+    assert [c[0] for c in cells] == ["1", "2", "3"]  # one ranking: the paper's row and ours side by side
+
+
+def test_an_official_profile_the_leaderboard_does_not_know_by_name_is_accepted(monkeypatch, tmp_path):
+    from rrl_bench.profiles import PROFILES, Profile
+
+    monkeypatch.setitem(PROFILES, "lab-2026", Profile("lab-2026", "a lab's own budget", 10, 128, None, True, 0))
+    results = make_suite(tmp_path / "s", profile="lab-2026", tasks=("adroit/door",), methods=("RRL",), seeds=(0,))
+    board = tmp_path / "lb.csv"
+    res = _cli("add", results, "--file", board)
+    assert res.exit_code == 0, res.output
+    assert {r["source"] for r in lb.read(board)} == {"rrl-bench"}
