@@ -10,6 +10,7 @@ import os
 import platform
 import queue
 import subprocess
+import sys
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -21,6 +22,7 @@ from tqdm import tqdm
 import rrl_bench
 from rrl_bench._proc import die_with_parent, worker_init
 from rrl_bench.methods import get_method
+from rrl_bench.progress import on_terminal
 from rrl_bench.runner import collect, run_one
 from rrl_bench.shared_inputs import prepare
 from rrl_bench.store import RunSpec, RunStore, atomic_write_json
@@ -41,11 +43,16 @@ def expand(suite: Suite, encoder_weights: str) -> list[RunSpec]:
 
 
 class ProgressBoard:
-    """An overall bar plus one bar per active run, fed by (label, phase, done, total) messages."""
+    """An overall bar plus one bar per active run, fed by (label, phase, done, total) messages.
+
+    Bars on a terminal only; written to a file or a CI log, it prints one line per finished run.
+    """
 
     def __init__(self, total_runs: int, enabled: bool = True):
-        self.enabled = enabled
-        self.overall = tqdm(total=total_runs, desc="suite", unit="run", position=0, disable=not enabled)
+        self.lines = enabled and not on_terminal()
+        self.enabled = enabled and not self.lines
+        self.total, self.finished, self.start = total_runs, 0, time.perf_counter()
+        self.overall = tqdm(total=total_runs, desc="suite", unit="run", position=0, disable=not self.enabled)
         self.bars: dict[str, tqdm] = {}
 
     def update(self, label: str, phase: str, done: int, total: int) -> None:
@@ -60,6 +67,10 @@ class ProgressBoard:
         bar.refresh()
 
     def finish(self, label: str) -> None:
+        self.finished += 1
+        if self.lines:
+            print(f"[{self.finished}/{self.total}] {label} finished ({time.perf_counter() - self.start:.0f} s into "
+                  "the suite)", file=sys.stderr, flush=True)
         bar = self.bars.pop(label, None)
         if bar is not None:
             bar.close()

@@ -17,6 +17,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from rrl_bench._proc import die_with_parent
+from rrl_bench.progress import bar_disabled
 from rrl_bench.methods import get_method
 from rrl_bench.profiles import PROFILES
 from rrl_bench.demos.generate import DEMO_SEED
@@ -81,7 +82,7 @@ def prepare(specs: list[RunSpec], store_root: str | Path, workers: int = 1, prog
     needs = list(dict.fromkeys(n for spec in specs for n in shared_inputs(spec)))
     demos = [n for n in needs if isinstance(n, DemoSetInput)]
     vaes = [n for n in needs if isinstance(n, VAEInput)]
-    with tqdm(total=len(needs), desc="shared inputs", unit="input", disable=not progress or not needs) as bar:
+    with tqdm(total=len(needs), desc="shared inputs", unit="input", disable=bar_disabled(progress and bool(needs))) as bar:
         for need in demos:
             need.build(root, workers, progress=progress)
             bar.update(1)

@@ -20,9 +20,11 @@ from pathlib import Path
 from rrl_bench.methods import METHODS
 from rrl_bench.perturb import get_condition
 from rrl_bench.profiles import PROFILES
+from rrl_bench.resources import shipped_dir, user_dirs
 from rrl_bench.tasks.registry import TASKS
 
-SUITES_DIR = Path(__file__).resolve().parent.parent / "suites"
+SUITES_DIR = shipped_dir("suites")
+ENV_VAR = "RRL_BENCH_SUITES"  # more folders of suite files, searched before the shipped ones
 _REQUIRED = ("name", "profile", "tasks", "methods", "seeds", "conditions")
 _OPTIONAL = ("description", "eval_episodes")
 
@@ -58,6 +60,9 @@ def suite_path(name_or_path: str) -> Path:
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists():
         return path
+    for folder in (*user_dirs(ENV_VAR), SUITES_DIR):
+        if (folder / f"{name_or_path}.toml").is_file():
+            return folder / f"{name_or_path}.toml"
     return SUITES_DIR / f"{name_or_path}.toml"
 
 
@@ -130,4 +135,6 @@ def validate_suite(raw: dict, where: str, profile: str | None = None, check_avai
 
 
 def shipped_suites() -> list[Suite]:
-    return [load_suite(str(p), check_available=False) for p in sorted(SUITES_DIR.glob("*.toml"))]
+    """The shipped suites and those in RRL_BENCH_SUITES folders."""
+    folders = (*user_dirs(ENV_VAR), SUITES_DIR)
+    return [load_suite(str(p), check_available=False) for f in folders for p in sorted(f.glob("*.toml"))]

@@ -45,6 +45,7 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
+from rrl_bench.progress import bar_disabled
 import rrl_bench
 from rrl_bench import seeding
 from rrl_bench._proc import die_with_parent
@@ -52,10 +53,11 @@ from rrl_bench.demos.experts import make_expert
 from rrl_bench.demos.format import FORMAT_VERSION, DemoFormatError, DemoSet, load_demos, make_episode, save_demos
 from rrl_bench.tasks import get_task
 from rrl_bench.filelock import locked
+from rrl_bench.resources import shipped_dir
 
 DEMO_SEED = 0  # one demo set per task, shared by every method (as the paper's 25 demos)
 GENERATOR_VERSION = 1  # bump when the rollout loop changes what is recorded
-CHECKED_IN_DIR = Path(__file__).resolve().parents[2] / "demos"
+CHECKED_IN_DIR = shipped_dir("demos")
 
 
 class ExpertError(ValueError):
@@ -215,7 +217,7 @@ def generate_demos(cfg: GenerateConfig, progress: bool = False) -> DemoSet:
     kept, seconds, attempts = [], [], 0
     start = time.perf_counter()
     # closing(): a break shuts the worker pool down now, not whenever the generator is collected
-    with tqdm(total=cfg.n, desc=f"demos {cfg.task_id}", unit="demo", disable=not progress) as bar, \
+    with tqdm(total=cfg.n, desc=f"demos {cfg.task_id}", unit="demo", disable=bar_disabled(progress)) as bar, \
             closing(_attempts(cfg)) as episodes:
         for ep, secs in episodes:
             attempts += 1
@@ -252,7 +254,7 @@ def measure_expert(task_id: str, episodes: int = 20, seed: int = 0, workers: int
     cfg = GenerateConfig(task_id, episodes, seed, episodes, workers, noise)
     steps = get_task(task_id).success_steps
     solved, seconds, goal_steps = [], [], []
-    for ep, secs in tqdm(_attempts(cfg), total=episodes, desc=f"measure {task_id}", disable=not progress):
+    for ep, secs in tqdm(_attempts(cfg), total=episodes, desc=f"measure {task_id}", disable=bar_disabled(progress)):
         solved.append(ep.solved(steps))
         seconds.append(secs)
         goal_steps.append(int(ep.success.sum()))

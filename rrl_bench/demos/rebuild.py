@@ -33,6 +33,7 @@ import numpy as np
 
 from tqdm import tqdm
 
+from rrl_bench.progress import bar_disabled
 import rrl_bench
 from rrl_bench.demos.format import DemoFormatError, DemoSet, Episode, make_episode
 from rrl_bench.demos.observed_states import has_layout, states_from_observations
@@ -58,7 +59,7 @@ def build_demoset(task_id: str, raws, source: dict, metadata: dict | None = None
                   progress: bool = False) -> DemoSet:
     """Rebuild every raw episode in `task_id`'s clean simulator (sparse reward, as generated sets)."""
     env = rrl_bench.make(task_id, pixels=False)
-    episodes = tuple(rebuild(env, raw, long) for raw in tqdm(raws, desc=f"import {task_id}", disable=not progress))
+    episodes = tuple(rebuild(env, raw, long) for raw in tqdm(raws, desc=f"import {task_id}", disable=bar_disabled(progress)))
     if not episodes:
         raise DemoImportError(f"{source.get('path', source.get('id'))}: no episodes to import")
     meta = {"long_policy": long, "n_longer_than_horizon": sum(e.info["original_length"] > env.horizon for e in episodes),

@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
+from rrl_bench.progress import bar_disabled
 import rrl_bench
 from rrl_bench import seeding
 from rrl_bench.demos.format import DemoSet
@@ -70,7 +71,7 @@ def render_demos(demos: DemoSet, condition: str = "clean", *, image_size: int = 
             return ep.length if max_steps is None else min(ep.length, max_steps)
 
         total = sum(last(demos.episodes[i]) + 1 for i in order)
-        with tqdm(total=total, desc=f"replay {demos.task_id}", unit="frame", disable=not progress) as bar:
+        with tqdm(total=total, desc=f"replay {demos.task_id}", unit="frame", disable=bar_disabled(progress)) as bar:
             for i in order:
                 ep = demos.episodes[i]
                 env.reset(seed=ep.seed if ep.seed is not None else seeding.episode_seed(0, i, "replay"))

@@ -24,6 +24,7 @@ from tqdm.auto import tqdm
 from rrl_bench.encoders.errors import EncoderError
 from rrl_bench.encoders.frozen import PRECISIONS, build_encoder, check_weights_available
 from rrl_bench.encoders.registry import IMAGENET_ENCODERS
+from rrl_bench.progress import bar_disabled
 
 
 def parse_batches(text: str) -> list[int]:
@@ -115,7 +116,7 @@ def command(encoders, encoder_weights, offline, device, batch_text, repeats, siz
     # the VAE is 64 px by construction: timed once, at its own size
     jobs = [(name, size) for name in names for size in ([None] if name == "vae" else sizes)]
     results = []
-    for name, size_arg in tqdm(jobs, desc="bench encoders", unit="encoder", disable=as_json):
+    for name, size_arg in tqdm(jobs, desc="bench encoders", unit="encoder", disable=bar_disabled(not as_json)):
         try:
             enc = build_encoder(name, encoder_weights, device, seed, precision, size_arg)
         except EncoderError as exc:

@@ -21,6 +21,7 @@ from tqdm.auto import tqdm
 
 from rrl_bench import seeding
 from rrl_bench.encoders.errors import EncoderError
+from rrl_bench.progress import bar_disabled
 
 IMAGE_SIZE = 64
 LATENT_DIM = 512
@@ -114,7 +115,7 @@ def train(frames: np.ndarray, config: VAETrainConfig, device: str = "cpu",
     n = len(data)
     steps = (n + config.batch_size - 1) // config.batch_size
     history = []
-    bar = tqdm(total=config.epochs * steps, desc="vae train", unit="batch", disable=not progress)
+    bar = tqdm(total=config.epochs * steps, desc="vae train", unit="batch", disable=bar_disabled(progress))
     model.train()
     for epoch in range(config.epochs):
         order = torch.randperm(n, generator=gen)

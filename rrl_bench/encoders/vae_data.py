@@ -16,6 +16,7 @@ from tqdm.auto import tqdm
 
 from rrl_bench import seeding
 from rrl_bench.encoders.errors import EncoderError
+from rrl_bench.progress import bar_disabled
 
 STREAMS = ("expert", "expert+small-noise", "expert+large-noise", "random")
 ExpertEpisodes = list[tuple[int, np.ndarray]]
@@ -73,7 +74,7 @@ def collect_images(task_id: str, n_images: int, seed: int, expert_episodes: Expe
     sigma = {"expert": 0.0, "expert+small-noise": recipe.small_noise, "expert+large-noise": recipe.large_noise}
     frames = np.empty((n_images, image_size, image_size, 3), np.uint8)
     filled, record = 0, {}
-    bar = tqdm(total=n_images, desc=f"vae images {task_id}", unit="img", disable=not progress)
+    bar = tqdm(total=n_images, desc=f"vae images {task_id}", unit="img", disable=bar_disabled(progress))
     try:
         for stream, quota in quotas(n_images, recipe, expert_episodes is not None).items():
             taken, episodes = 0, 0

@@ -12,7 +12,11 @@ is used (textures are multiplied by either). So a slot is
             colour from: model.mat_rgba changes (one draw for all its geoms);
   geom      otherwise: model.geom_rgba changes, one draw per (target, colour) group, so
             the parts of one object that shared a colour still share one;
-  site      site_rgba, grouped the same way. A geom whose
+  site      site_rgba, grouped the same way.
+A textured material (relocate's wooden ball) shows texture x rgba, and its rgba is white:
+the paper's formula then clips to white for most draws (no visible change at 2 of 5 seeds).
+Its base colour is therefore the colour one sees, the texture's mean times rgba; the
+perturbed colour replaces the texture (unbound for the episode, restored at reset). A geom whose
             colour comes from a material shared with non-target geoms (none of the
             twelve tasks) gets its own rgba set from the perturbed material colour,
             which leaves the other users of the material alone.
@@ -46,6 +50,7 @@ class ColorSlot:
     index: int | None  # material id (material slots)
     geoms: tuple[int, ...]  # geom ids (geom slots) or site ids (site slots)
     base: tuple[float, float, float, float]
+    textured: bool = False  # a material slot whose texture is replaced by the perturbed colour
 
 
 def _subtree(model, root: int) -> set[int]:
@@ -86,6 +91,13 @@ def _resolve_targets(model, task) -> tuple[dict[int, str], dict[int, str]]:
     return geoms, sites
 
 
+def _texture_mean_rgb(model, tex: int) -> np.ndarray:
+    """Mean colour (0-1) of a texture's RGB(A) bytes."""
+    n = model.tex_width[tex] * model.tex_height[tex] * model.tex_nchannel[tex]
+    data = model.tex_data[model.tex_adr[tex]: model.tex_adr[tex] + n].reshape(-1, model.tex_nchannel[tex])
+    return data[:, :3].mean(0) / 255.0
+
+
 def color_slots(model, task) -> list[ColorSlot]:
     target_geoms, target_sites = _resolve_targets(model, task)
 
@@ -105,8 +117,12 @@ def color_slots(model, task) -> list[ColorSlot]:
         if from_material(g) and users[mat] <= set(target_geoms) and mat not in site_mats:
             if mat not in seen_mats:
                 seen_mats.add(mat)
+                tex = int(model.mat_texid[mat].max())
+                base = model.mat_rgba[mat].copy()
+                if tex >= 0:
+                    base[:3] *= _texture_mean_rgb(model, tex)
                 slots.append(ColorSlot(f"material:{model.material(mat).name or mat}", "material", mat, (),
-                                       tuple(float(x) for x in model.mat_rgba[mat])))
+                                       tuple(float(x) for x in base), textured=tex >= 0))
             continue
         colour = model.mat_rgba[mat] if from_material(g) else model.geom_rgba[g]
         groups.setdefault((name, "geom", tuple(float(x) for x in colour)), []).append(g)
@@ -140,6 +156,8 @@ class ObjectColor:
             rgba = np.array([*rgb, slot.base[3]])
             if slot.kind == "material":
                 m.mat_rgba[slot.index] = rgba
+                if slot.textured:
+                    m.mat_texid[slot.index] = -1
             elif slot.kind == "geom":
                 m.geom_rgba[list(slot.geoms)] = rgba
             else:

@@ -25,10 +25,11 @@ from pathlib import Path
 
 from rrl_bench.perturb.kinds import KINDS
 from rrl_bench.perturb.params import Params, PresetError
+from rrl_bench.resources import shipped_dir, user_dirs
 
 SEVERITIES = ("easy", "medium", "hard")
 DEFAULT_SEVERITY = "medium"
-BUILTIN_DIR = Path(__file__).resolve().parents[2] / "distractors"
+BUILTIN_DIR = shipped_dir("distractors")
 ENV_VAR = "RRL_BENCH_DISTRACTORS"
 RESERVED = ("clean",)
 _ID = re.compile(r"^[a-z0-9][a-z0-9-]*$")
@@ -48,11 +49,7 @@ class Preset:
 
 
 def preset_dirs() -> list[Path]:
-    dirs = [BUILTIN_DIR] if BUILTIN_DIR.is_dir() else []
-    for part in os.environ.get(ENV_VAR, "").split(os.pathsep):
-        if part.strip():
-            dirs.append(Path(part.strip()))
-    return dirs
+    return ([BUILTIN_DIR] if BUILTIN_DIR.is_dir() else []) + user_dirs(ENV_VAR)
 
 
 def parse_preset(path: Path) -> Preset:

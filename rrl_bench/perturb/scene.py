@@ -64,6 +64,7 @@ class Scene:
         self._site_rgba0 = m.site_rgba.copy()
         self._geom_rgba0 = m.geom_rgba.copy()
         self._mat_rgba0 = m.mat_rgba.copy()
+        self._mat_texid0 = self.model.mat_texid.copy()  # object-color unbinds textures it recolours
         self._geometry = None
 
     # -- restore -------------------------------------------------------------------------
@@ -81,6 +82,7 @@ class Scene:
             getattr(m, f)[self.slots] = v
         m.geom_rgba[self._color_geoms] = self._geom_rgba0[self._color_geoms]
         m.mat_rgba[self._color_mats] = self._mat_rgba0[self._color_mats]
+        m.mat_texid[self._color_mats] = self._mat_texid0[self._color_mats]
         m.site_rgba[self._color_sites] = self._site_rgba0[self._color_sites]
 
     def restore_slot(self, k: int) -> None:

@@ -5,7 +5,9 @@ Each frame is rendered exactly once per step (or never, with pixels=False).
 """
 from __future__ import annotations
 
+import atexit
 import time
+import weakref
 
 import gymnasium as gym
 import mujoco
@@ -18,6 +20,29 @@ from rrl_bench.tasks.spec import TaskSpec
 
 DEFAULT_SHADOW_SIZE = 1024  # chosen by measurement: see README "Render quality"
 
+
+# Renderers of envs nobody closed. At interpreter exit the GL library's module globals are
+# torn down before garbage collection reaches a Renderer, whose __del__ then prints a
+# traceback per renderer; closing them from an atexit hook exits quietly. The hook is
+# registered after the first renderer exists: atexit runs last-registered first, and
+# mujoco.egl registers eglTerminate when the first context is made.
+_OPEN_RENDERERS: "weakref.WeakSet[mujoco.Renderer]" = weakref.WeakSet()
+
+
+_HOOKED = []  # non-empty once the atexit hook is registered
+
+
+def _track(renderer: mujoco.Renderer) -> mujoco.Renderer:
+    if not _HOOKED:
+        atexit.register(_close_open_renderers)
+        _HOOKED.append(True)
+    _OPEN_RENDERERS.add(renderer)
+    return renderer
+
+
+def _close_open_renderers() -> None:
+    for renderer in list(_OPEN_RENDERERS):
+        renderer.close()
 
 class TaskEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"]}
@@ -55,7 +80,7 @@ class TaskEnv(gym.Env):
             model.vis.quality.shadowsize = int(shadow_size)  # read when the GL context is made
         renderer = mujoco.Renderer(model, self.image_size, self.image_size)
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = shadow_size > 0
-        return renderer
+        return _track(renderer)
 
     # -- Gymnasium API -------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -86,6 +111,7 @@ class TaskEnv(gym.Env):
 
     def close(self):
         if self._renderer is not None:
+            _OPEN_RENDERERS.discard(self._renderer)
             self._renderer.close()
             self._renderer = None
 

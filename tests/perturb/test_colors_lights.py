@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
 from rrl_bench.perturb import get_condition
 from rrl_bench.perturb.colors import color_slots
@@ -102,3 +103,16 @@ def test_tracking_light_moves_and_directional_light_turns():
     assert np.allclose(np.linalg.norm(m.light_dir, axis=1), 1)
     env.close()
     assert np.isclose(np.linalg.norm(ADROIT_LIGHT_DIR), 1)
+
+
+@pytest.mark.parametrize("task_id", ["adroit/pen", "adroit/door", "adroit/hammer", "adroit/relocate",
+                                     "mjrl/peg-insertion", "mjrl/reacher", "dmc/cup-catch"])
+def test_object_color_changes_every_tasks_frames_at_medium_severity(task_id):
+    import rrl_bench
+
+    clean = rrl_bench.make(task_id, "clean", image_size=48, shadow_size=0)
+    recoloured = rrl_bench.make(task_id, "object-color", image_size=48, shadow_size=0)
+    for seed in range(10):
+        a, _ = clean.reset(seed=seed)
+        b, _ = recoloured.reset(seed=seed)
+        assert np.abs(a["pixels"].astype(int) - b["pixels"].astype(int)).sum() > 0, f"seed {seed}: frames unchanged"

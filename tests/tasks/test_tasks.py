@@ -129,3 +129,14 @@ def test_dmc_rewards_and_state_equal_upstream_despite_the_rig(domain, task, task
         _, r, *_ = ours.step(np.zeros(ours.action_space.shape))
         up_r = sum(upstream.step(np.zeros(ours.action_space.shape)).reward for _ in range(repeat))
         assert r == pytest.approx(up_r, abs=1e-9)
+
+
+def test_an_env_nobody_closes_exits_without_stderr_output():
+    import subprocess
+    import sys
+
+    script = ("import rrl_bench\n"
+              "env = rrl_bench.make('adroit/door', image_size=16, shadow_size=0)\n"
+              "env.reset(seed=0)\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stderr == ""
