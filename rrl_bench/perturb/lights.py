@@ -115,12 +115,25 @@ def light_frames(scene) -> list[LightFrame]:
     return [LightFrame(m, data, i) for i in range(m.nlight)]
 
 
+# A moved light sees the table at grazing angles from further away, and MuJoCo's shadow
+# depth test then speckles it (shadow acne: 0.5-0.85% of pixels off their neighbours at the
+# 1024 map, against 0.42-0.47% with the 4096 map). The shadow pass takes its near plane
+# from the scene's znear; 0.001 (of the extent) brings the 1024 map to 0.46-0.50%, and
+# the camera views keep a 24-bit depth buffer's worth of precision at their metre range.
+SHADOW_ZNEAR = 0.001
+
+
+def sharpen_shadows(model: mujoco.MjModel) -> None:
+    model.vis.map.znear = min(float(model.vis.map.znear), SHADOW_ZNEAR)
+
+
 class LightPosition:
     visual = True
 
     def __init__(self, params: LightPositionParams, scene):
         self.p, self.scene = params, scene
         self.frames = light_frames(scene)
+        sharpen_shadows(scene.model)
 
     def apply(self, rng: np.random.Generator) -> dict:
         m = self.scene.model
@@ -148,6 +161,7 @@ class LightDirection:
     def __init__(self, params: LightDirectionParams, scene):
         self.p, self.scene = params, scene
         self.frames = light_frames(scene)
+        sharpen_shadows(scene.model)
 
     def apply(self, rng: np.random.Generator) -> dict:
         m = self.scene.model

@@ -116,3 +116,17 @@ def test_object_color_changes_every_tasks_frames_at_medium_severity(task_id):
         a, _ = clean.reset(seed=seed)
         b, _ = recoloured.reset(seed=seed)
         assert np.abs(a["pixels"].astype(int) - b["pixels"].astype(int)).sum() > 0, f"seed {seed}: frames unchanged"
+
+
+def test_moved_lights_cast_shadows_without_acne():
+    """Speckle (pixels far off their 3x3 median) under a moved light, 1024 map, vs the 4096 map."""
+    import rrl_bench
+    from scipy.ndimage import median_filter
+
+    def speckle(shadow_size):
+        env = rrl_bench.make("adroit/door", "light-position", image_size=192, shadow_size=shadow_size)
+        grey = env.reset(seed=1)[0]["pixels"][0].astype(float).mean(-1)
+        env.close()
+        return float((np.abs(grey - median_filter(grey, 3)) > 25).mean())
+
+    assert speckle(1024) < 1.2 * speckle(4096)
