@@ -80,9 +80,12 @@ def main():
 @click.option("--gpus-per-run", default=0.0, show_default=True, help="Ray resources per run (fractions allowed)")
 @click.option("--retries", default=2, show_default=True, help="Ray: retries of a run whose worker died")
 @click.option("--no-report", is_flag=True, help="skip writing the report after the runs")
+@click.option("--collect-only", is_flag=True,
+              help="train and evaluate nothing: write results.json from the runs already in the store "
+                   "(a suite made in pieces; unfinished runs are listed with their status)")
 @click.option("--quiet", is_flag=True, help="no progress bars")
 def run(suite_name, profile, workers, store, encoder_weights, offline, executor, address, cpus_per_run,
-        gpus_per_run, retries, no_report, quiet):
+        gpus_per_run, retries, no_report, collect_only, quiet):
     """Train and evaluate every run of a suite; finished runs are skipped, killed ones resume."""
     from rrl_bench import preflight
     from rrl_bench.executor import parse_workers, run_suite
@@ -90,11 +93,13 @@ def run(suite_name, profile, workers, store, encoder_weights, offline, executor,
 
     suite = _or_fail(lambda: load_suite(suite_name, profile))
     workers = _or_fail(lambda: parse_workers(workers))
-    _or_fail(lambda: preflight.check(suite, encoder_weights, executor, offline=offline))
+    if not collect_only:
+        _or_fail(lambda: preflight.check(suite, encoder_weights, executor, offline=offline))
     options = {}
     if executor == "ray":
         options = {"address": address, "cpus_per_run": cpus_per_run, "gpus_per_run": gpus_per_run, "retries": retries}
-    out = run_suite(suite, store, workers, encoder_weights, executor, progress=not quiet, **options)
+    out = run_suite(suite, store, workers, encoder_weights, executor, progress=not quiet, collect_only=collect_only,
+                    **options)
     results = json.loads(out.read_text())
     click.echo(f"results: {out}")
     for run_id, err in results["failures"].items():

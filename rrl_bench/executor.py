@@ -176,11 +176,12 @@ def parse_workers(value: str | int) -> int:
 
 
 def run_suite(suite: Suite, store_root: str = "runs", workers: int = 1, encoder_weights: str = "imagenet",
-              executor: str = "local", progress: bool = True, **executor_options) -> Path:
+              executor: str = "local", progress: bool = True, collect_only: bool = False, **executor_options) -> Path:
+    """Run what is not done yet (nothing with collect_only) and write the suite's results.json."""
     store = RunStore(store_root)
     specs = expand(suite, encoder_weights)
     conditions = list(suite.conditions)
-    todo = [s for s in specs if not store.is_done(s, conditions)]
+    todo = [] if collect_only else [s for s in specs if not store.is_done(s, conditions)]
     board = ProgressBoard(len(specs), enabled=progress)
     board.overall.update(len(specs) - len(todo))
     workers = max(1, min(parse_workers(workers), len(todo)))

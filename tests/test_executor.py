@@ -15,3 +15,22 @@ def test_workers_auto_is_one_per_core_at_most():
 def test_workers_rejects_what_is_not_a_positive_count(bad):
     with pytest.raises(ValueError, match="--workers"):
         parse_workers(bad)
+
+
+def test_collect_only_writes_results_from_the_store_and_trains_nothing(tmp_path, monkeypatch):
+    import json
+
+    from rrl_bench import executor
+    from rrl_bench.suites import load_suite
+
+    suite_file = tmp_path / "s.toml"
+    suite_file.write_text('name = "s"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\nmethods = ["random"]\n'
+                          'seeds = [0, 1]\nconditions = ["clean"]\n')
+    suite = load_suite(str(suite_file))
+    executor.run_suite(suite, tmp_path / "runs", progress=False)  # both runs done
+    monkeypatch.setattr(executor, "run_one", lambda *a, **k: pytest.fail("collect-only trained a run"))
+    wider = tmp_path / "w.toml"
+    wider.write_text(suite_file.read_text().replace("seeds = [0, 1]", "seeds = [0, 1, 2]"))
+    out = executor.run_suite(load_suite(str(wider)), tmp_path / "runs", progress=False, collect_only=True)
+    runs = json.loads(out.read_text())["runs"]
+    assert [r["status"] for r in runs] == ["done", "done", "new"] and json.loads(out.read_text())["runs_executed"] == 0
