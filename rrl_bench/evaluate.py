@@ -10,8 +10,8 @@ import time
 import numpy as np
 
 from rrl_bench import seeding
+from rrl_bench.envpool import Layout, choose_layout, pool_for, run_chunks
 from rrl_bench.profiles import EVAL_BASE_SEED, Profile
-from rrl_bench.tasks import make
 from rrl_bench.tasks.spec import TaskSpec
 
 
@@ -29,50 +29,69 @@ def episode_success(task: TaskSpec, goal_steps: int) -> bool:
 
 
 def evaluate(agent, task: TaskSpec, condition: str, n_episodes: int, profile: Profile, *,
-             max_envs: int = 4, progress=lambda done, total: None) -> dict:
+             max_envs: int = 4, progress=lambda done, total: None, layout: Layout | None = None) -> dict:
+    """Mean-action episodes from the fixed eval seeds, `max_envs` in lockstep.
+
+    layout: where envs live (envpool). Without one: the machine's default for pixel agents
+    that declare `stateless = True` (their act depends on its input alone, so two batches
+    may interleave: the DAPG family), else the simple layout in the driver (agents with
+    per-episode state, e.g. the SAC family's frame stacks, and state agents).
+    """
     seeds = eval_seeds(n_episodes)
     n_envs = min(max_envs, n_episodes)
-    envs = [make(task.id, condition, image_size=profile.image_size, pixels=agent.needs_pixels,
-                 shadow_size=profile.shadow_size, horizon=profile.horizon(task.horizon)) for _ in range(n_envs)]
-    episodes, t_act, t0 = [], 0.0, time.perf_counter()
+    if layout is None:
+        layout = choose_layout(pixels=agent.needs_pixels, frames=n_episodes * profile.horizon(task.horizon),
+                               chunks=-(-n_episodes // n_envs))
+        if not getattr(agent, "stateless", False) or not agent.needs_pixels:
+            layout = Layout("simple", 0, None, "default")
+    if layout.groups > 1 and not getattr(agent, "stateless", False):
+        raise ValueError(f"the {layout.kind} layout interleaves episode batches; this agent keeps per-episode state")
+    make_kwargs = dict(task_id=task.id, condition=condition, image_size=profile.image_size, pixels=agent.needs_pixels,
+                       shadow_size=profile.shadow_size, horizon=profile.horizon(task.horizon))
+    finished, t_act, t0 = [0], [0.0], time.perf_counter()
+
+    def chunk(batch: list[int]):
+        resets = yield ("reset", batch)
+        obs = [o for o, _ in resets]
+        returns, goals, length = np.zeros(len(batch)), np.zeros(len(batch), int), 0
+        if hasattr(agent, "reset"):  # per-episode agent state (frame stacks, random streams)
+            agent.reset(batch)
+        done = False
+        while not done:
+            t1 = time.perf_counter()
+            actions = agent.act(stack_obs(obs))
+            t_act[0] += time.perf_counter() - t1
+            results = yield ("step", actions[:len(batch)])
+            obs = []
+            for i, (o, r, terminated, truncated, success) in enumerate(results):
+                obs.append(o)
+                returns[i] += r
+                goals[i] += bool(success)
+                done = terminated or truncated  # same horizon for every env: they end together
+            length += 1
+        out = [{"seed": seed, "return": float(returns[i]), "goal_steps": int(goals[i]),
+                "success": episode_success(task, int(goals[i])), "length": length,
+                "condition_params": info["condition_params"]} for i, (seed, (_, info)) in enumerate(zip(batch, resets))]
+        finished[0] += len(out)
+        progress(finished[0], n_episodes)
+        return out
+
+    pool = pool_for(layout, make_kwargs, n_envs)
     try:
-        for start in range(0, n_episodes, n_envs):
-            batch = seeds[start:start + n_envs]
-            active = envs[:len(batch)]
-            resets = [env.reset(seed=s) for env, s in zip(active, batch)]
-            obs = [o for o, _ in resets]
-            returns, goals, length = np.zeros(len(batch)), np.zeros(len(batch), int), 0
-            if hasattr(agent, "reset"):  # per-episode agent state (frame stacks, random streams)
-                agent.reset(batch)
-            done = False
-            while not done:
-                t1 = time.perf_counter()
-                actions = agent.act(stack_obs(obs))
-                t_act += time.perf_counter() - t1
-                obs = []
-                for i, env in enumerate(active):
-                    o, r, terminated, truncated, info = env.step(actions[i])
-                    obs.append(o)
-                    returns[i] += r
-                    goals[i] += bool(info["success"])
-                    done = terminated or truncated  # same horizon for every env: they end together
-                length += 1
-            for i, (seed, (_, info)) in enumerate(zip(batch, resets)):
-                episodes.append({"seed": seed, "return": float(returns[i]), "goal_steps": int(goals[i]),
-                                 "success": episode_success(task, int(goals[i])), "length": length,
-                                 "condition_params": info["condition_params"]})
-            progress(len(episodes), n_episodes)
+        parts = run_chunks(pool, (chunk(seeds[s:s + n_envs]) for s in range(0, n_episodes, n_envs)))
+        episodes = [e for part in parts for e in part]  # in seed order, whatever the layout
     finally:
-        seconds = {"simulate": sum(e.seconds["simulate"] for e in envs),
-                   "render": sum(e.seconds["render"] for e in envs), "act": t_act}
-        for env in envs:
-            env.close()
+        env_seconds = pool.seconds() if not pool.closed else []
+        seconds = {"simulate": sum(e["simulate"] for e in env_seconds),
+                   "render": sum(e["render"] for e in env_seconds), "act": t_act[0]}
+        pool.close()
     return {
         "condition": condition, "n_episodes": n_episodes, "metric": task.metric,
         "success_rate": 100.0 * float(np.mean([e["success"] for e in episodes])),
         "mean_return": float(np.mean([e["return"] for e in episodes])),
         "episodes": episodes,
         "seconds": {**seconds, "total": time.perf_counter() - t0},
+        "sampler": layout.describe(n_envs),
     }
 
 

@@ -48,10 +48,15 @@ class FrameBatch:
 
 def render_demos(demos: DemoSet, condition: str = "clean", *, image_size: int = 84, batch_size: int = 64,
                  episodes: list[int] | None = None, verify_state: bool = True, progress: bool = False,
-                 max_steps: int | None = None, **make_kwargs) -> Iterator[FrameBatch]:
+                 max_steps: int | None = None, workers: int = 0, render_threads: int | None = None,
+                 **make_kwargs) -> Iterator[FrameBatch]:
     """Yield the frames of every (or the listed) episode, in time order, `batch_size` at a time.
 
     max_steps: render only states 0..max_steps of each episode (a profile's horizon cap).
+    workers: render in that many worker processes (episodes dealt round robin), ahead of
+    the consumer, which meanwhile encodes the last batch; the same batches in the same
+    order as workers=0 (rendering in this process). render_threads: Mesa's LP_NUM_THREADS
+    in those workers.
 
     The env is reset with the episode's seed first, so a condition draws the same
     per-episode parameters it would for a live episode with that seed. With
@@ -61,14 +66,49 @@ def render_demos(demos: DemoSet, condition: str = "clean", *, image_size: int = 
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
     if max_steps is not None and max_steps < 0:
         raise ValueError(f"max_steps must be >= 0, got {max_steps}")
+    order = list(range(len(demos.episodes)) if episodes is None else episodes)
+    if workers > 0 and len(order) > 1:
+        return _render_in_workers(demos, condition, order, min(int(workers), len(order)), render_threads,
+                                  image_size=image_size, batch_size=batch_size, verify_state=verify_state,
+                                  progress=progress, max_steps=max_steps, **make_kwargs)
+    return _render_here(demos, condition, image_size=image_size, batch_size=batch_size, episodes=order,
+                        verify_state=verify_state, progress=progress, max_steps=max_steps, **make_kwargs)
+
+
+def _last(ep, max_steps: int | None) -> int:
+    """Index of the last state rendered."""
+    return ep.length if max_steps is None else min(ep.length, max_steps)
+
+
+def _render_in_workers(demos: DemoSet, condition: str, order: list[int], workers: int, render_threads,
+                       batch_size: int, max_steps: int | None, progress: bool, **kwargs) -> Iterator[FrameBatch]:
+    from rrl_bench.envpool import Prefetch
+
+    streams = [Prefetch(_render_here, demos, condition, episodes=order[w::workers], batch_size=batch_size,
+                        max_steps=max_steps, render_threads=render_threads, depth=8, **kwargs)
+               for w in range(workers)]  # each renders up to 8 batches ahead (~an episode at 64 per batch)
+    total = sum(_last(demos.episodes[i], max_steps) + 1 for i in order)
+    try:
+        with tqdm(total=total, desc=f"replay {demos.task_id}", unit="frame", disable=bar_disabled(progress)) as bar:
+            for p, i in enumerate(order):
+                for _ in range(0, _last(demos.episodes[i], max_steps) + 1, batch_size):
+                    batch = next(streams[p % workers])
+                    bar.update(len(batch.frames))
+                    yield batch
+    finally:
+        for stream in streams:
+            stream.close()
+
+
+def _render_here(demos: DemoSet, condition: str = "clean", *, image_size: int = 84, batch_size: int = 64,
+                 episodes: list[int] | None = None, verify_state: bool = True, progress: bool = False,
+                 max_steps: int | None = None, **make_kwargs) -> Iterator[FrameBatch]:
     env = rrl_bench.make(demos.task_id, condition, image_size=image_size, pixels=True, **make_kwargs)
     try:
         env.reset(seed=0)  # the simulator's state layout is complete only after a reset
         restorer = StateRestorer(env, demos)
         order = range(len(demos.episodes)) if episodes is None else episodes
-
-        def last(ep) -> int:  # index of the last state rendered
-            return ep.length if max_steps is None else min(ep.length, max_steps)
+        last = lambda ep: _last(ep, max_steps)  # noqa: E731
 
         total = sum(last(demos.episodes[i]) + 1 for i in order)
         with tqdm(total=total, desc=f"replay {demos.task_id}", unit="frame", disable=bar_disabled(progress)) as bar:

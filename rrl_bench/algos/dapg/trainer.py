@@ -30,6 +30,7 @@ from rrl_bench.algos.dapg.npg import npg_step, surrogate_gradient
 from rrl_bench.algos.dapg.observations import ObservationPipeline
 from rrl_bench.algos.features import build_feature_encoder
 from rrl_bench.algos.dapg.sampler import LockstepSampler
+from rrl_bench.envpool import choose_layout
 from rrl_bench.evaluate import episode_success
 
 
@@ -91,6 +92,8 @@ def config_for(profile: str, task_id: str, pixels: bool) -> DAPGConfig:
 class PolicyAgent:
     """Deterministic (mean-action) agent for evaluation."""
 
+    stateless = True  # act() depends on its input alone: evaluation may interleave episode batches
+
     def __init__(self, policy: GaussianMLP, pipeline: ObservationPipeline, extra: dict):
         self.policy, self.pipeline, self.extra = policy, pipeline, extra
         self.needs_pixels = pipeline.needs_pixels
@@ -141,9 +144,13 @@ def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[
                               for ep, T in zip(episodes, lengths)])
     else:
         parts = []
+        frames = sum(T + 1 for T in lengths)
+        layout = choose_layout(pixels=True, frames=frames)  # overlapped: workers render ahead while the driver encodes
         for batch in render_demos(demos, "clean", image_size=ctx.profile.image_size,
                                   shadow_size=ctx.profile.shadow_size, episodes=list(range(len(episodes))),
-                                  verify_state=False, max_steps=cap):
+                                  verify_state=False, max_steps=cap,
+                                  workers=layout.workers,
+                                  render_threads=layout.render_threads):
             stop = min(batch.stop, lengths[batch.episode])
             if batch.start < stop:
                 ep = episodes[batch.episode]
@@ -185,7 +192,10 @@ def train(ctx: RunContext) -> PolicyAgent:
     make_kwargs = dict(task_id=ctx.task.id, condition=ctx.method.train_condition, image_size=ctx.profile.image_size,
                        pixels=pipeline.needs_pixels, reward=ctx.method.reward, shadow_size=ctx.profile.shadow_size,
                        horizon=horizon)
-    extra = {"algorithm": algo, "config": asdict(cfg)}
+    iterations = 0 if algo == "bc" else cfg.iterations
+    layout = choose_layout(pixels=pipeline.needs_pixels, workers=cfg.workers,  # results do not depend on it
+                           frames=iterations * cfg.trajectories * horizon, chunks=-(-cfg.trajectories // cfg.n_envs))
+    extra = {"algorithm": algo, "config": asdict(cfg), "sampler": layout.describe(cfg.n_envs)}
     final, ckpt = ctx.train_dir / "final.pt", ctx.train_dir / "checkpoint.pt"
 
     # 1. behaviour cloning warm start (or a resumed policy)
@@ -212,10 +222,9 @@ def train(ctx: RunContext) -> PolicyAgent:
         bc_stats = behaviour_clone(policy, demo_obs, demo_act, cfg.bc_epochs, cfg.bc_batch, cfg.bc_lr, seed)
         extra["bc"] = bc_stats
         _atomic_torch_save(ckpt, _state(policy, baseline, 0, 0))
-    iterations = 0 if algo == "bc" else cfg.iterations
 
     # 2. natural policy gradient iterations
-    sampler = LockstepSampler(make_kwargs, cfg.n_envs, cfg.workers) if iterations else None
+    sampler = LockstepSampler(make_kwargs, cfg.n_envs, layout=layout) if iterations else None
     samples = int(curve[-1]["samples"]) if curve else 0
     try:
         for k in range(start, iterations):
