@@ -1,5 +1,15 @@
 """rrl-bench: robustness benchmark built around RRL (frozen ResNet features + DAPG)."""
-from rrl_bench import _gl  # noqa: F401  (sets MUJOCO_GL before anything imports mujoco)
+import os as _os
+
+# torch's OpenMP threads spin while they wait; when anything else wants the cores (Mesa's
+# render threads, env workers, another run) each parallel region then waits for a
+# descheduled thread, and a 2-thread encode on 2 busy cores ran 4-5x slower than on one
+# thread (README: sampler). Sleeping waits change no result (features checked bit-identical);
+# a user's value wins.
+# libgomp reads this when torch is loaded, so it is set before anything imports torch.
+_os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+from rrl_bench import _gl  # noqa: E402,F401  (sets MUJOCO_GL before anything imports mujoco)
 
 __version__ = "0.1.0"
 
