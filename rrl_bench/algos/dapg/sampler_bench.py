@@ -1,13 +1,25 @@
-"""`rrl-bench bench sampler`: naive loop vs lockstep sampler vs the encoder alone.
+"""`rrl-bench bench sampler`: each stage's limit, the pipeline's ceiling, and what the layouts achieve.
 
-(a) naive: one env; each step renders, encodes its frame(s) one image per call, acts
-(the shape of the original RRL code). (b) the lockstep sampler with N envs: one batched
-encode per step. (c) the encoder alone on a batch of the same size (its limit), and
-(r) rendering alone on the same envs. Same render quality everywhere; medians of repeats.
+Stages, each alone, medians of `repeats` (a few seconds each):
+  physics   env.step without rendering (one process)
+  render    TaskEnv.render_pixels in fresh processes, since Mesa llvmpipe reads LP_NUM_THREADS
+            when its first GL context is made: one process at LP_NUM_THREADS=0 (rasterises in
+            the calling thread: the one-core cost), 1 and `cores`, and `cores` processes at 0
+            at once (all cores)
+  encode    the frozen encoder on one step's batch, at 1 torch thread and at the driver's count
+  policy    the policy MLP on one step's batch
+Ceiling: `cores / (sum of the stages' one-core costs per sample)`: no layout can go faster,
+since every sample costs that much CPU time somewhere and the machine has `cores` of it.
+Then the sampler itself in each `--layout` (envpool.Layout specs), on 2 chunks of `--envs`
+trajectories (the cpu profile's 20 trajectories on 10 envs have 2), as samples/s and as
+a share of the ceiling. (a) the naive loop (one env, one frame per encoder call, the
+original code's shape) is printed too.
 """
 from __future__ import annotations
 
 import json
+import multiprocessing as mp
+import os
 import statistics
 import time
 
@@ -15,12 +27,15 @@ import click
 import numpy as np
 import torch
 
-from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.algos.dapg.observations import ObservationPipeline
-from rrl_bench.algos.features import build_feature_encoder
+from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.algos.dapg.sampler import LockstepSampler
+from rrl_bench.algos.features import build_feature_encoder, encoder_input_size
+from rrl_bench.envpool import parse_layout
 from rrl_bench.methods import MethodSpec
 from rrl_bench.tasks import get_task, make
+
+DEFAULT_LAYOUTS = ("simple", "simple,workers={cores},render_threads=0", "overlapped,workers={cores},render_threads=0")
 
 
 def _median_rate(fn, work: int, repeats: int) -> float:
@@ -32,75 +47,227 @@ def _median_rate(fn, work: int, repeats: int) -> float:
     return statistics.median(rates)
 
 
-def run_bench(task_id: str, encoder: str, weights: str, n_envs: int, workers: int, image_size: int,
-              shadow_size: int, steps: int, repeats: int, device: str) -> dict:
+# -- render, in fresh processes (LP_NUM_THREADS is read once per process) ----------------------
+def _render_init(lp_threads):
+    if lp_threads is not None:
+        os.environ["LP_NUM_THREADS"] = str(lp_threads)
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def _render_job(kwargs: dict, frames: int, repeats: int, barrier) -> list[float]:
+    env = make(**kwargs)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    env.render_pixels()  # first frame: context and shader set-up
+    durations = []
+    for _ in range(repeats):
+        states = []
+        for _ in range(frames):  # distinct states, stepped before the clock starts
+            env.step(rng.uniform(-1, 1, env.action_space.shape))
+            states.append(env.sim.get_sim_state())
+        barrier.wait()
+        t0 = time.perf_counter()
+        for st in states:
+            env.sim.set_sim_state(st)
+            env.render_pixels()
+        durations.append(time.perf_counter() - t0)
+    env.close()
+    return durations
+
+
+def render_rate(kwargs: dict, lp_threads: int | None, procs: int, frames: int, repeats: int) -> float:
+    """Samples/s of `procs` processes rendering at once (each its own env), median over repeats."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = mp.get_context("spawn")
+    with ctx.Manager() as manager:
+        barrier = manager.Barrier(procs) if procs > 1 else _NoBarrier()
+        with ProcessPoolExecutor(procs, mp_context=ctx, initializer=_render_init, initargs=(lp_threads,)) as pool:
+            jobs = [pool.submit(_render_job, kwargs, frames, repeats, barrier) for _ in range(procs)]
+            runs = [f.result() for f in jobs]
+    return statistics.median(procs * frames / max(run[r] for run in runs) for r in range(repeats))
+
+
+class _NoBarrier:
+    def wait(self):
+        pass
+
+
+def _cpu_seconds(pids: list[int]) -> float:
+    """User + system CPU seconds of live processes (Linux /proc; 0 elsewhere)."""
+    total = 0.0
+    for pid in pids:
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        except (OSError, IndexError, ValueError):
+            pass
+    return total
+
+
+# -- the rest, in this process ----------------------------------------------------------------
+def _with_threads(n: int, fn):
+    before = torch.get_num_threads()
+    torch.set_num_threads(n)
+    try:
+        return fn()
+    finally:
+        torch.set_num_threads(before)
+
+
+def stage_limits(kwargs: dict, n_envs: int, steps: int, repeats: int, cores: int) -> dict:
+    """Physics and render limits (encoder-independent), samples/s."""
+    env = make(**{**kwargs, "pixels": False})
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (n_envs * steps, *env.action_space.shape))
+
+    def physics():
+        for i, a in enumerate(actions):
+            if env.step(a)[3]:
+                env.reset(seed=i)
+    out = {"physics": _median_rate(physics, len(actions), repeats)}
+    env.close()
+    frames = n_envs * steps // 2
+    for lp in sorted({0, 1, cores}):
+        out[f"render_lp{lp}"] = render_rate(kwargs, lp, 1, frames, repeats)
+    out[f"render_x{cores}_lp0"] = render_rate(kwargs, 0, cores, frames, repeats)
+    return out
+
+
+def encoder_limits(enc, policy, obs_dim: int, cams: int, image_size: int, n_envs: int, repeats: int,
+                   threads: int) -> dict:
+    rng = np.random.default_rng(0)
+    frames = rng.integers(0, 256, (n_envs, cams, image_size, image_size, 3), dtype=np.uint8)
+    x = rng.standard_normal((n_envs, obs_dim)).astype(np.float32)
+    enc.encode(frames)  # warm-up (first-call allocations)
+    reps = max(repeats, 5)
+    out = {"encode_1thread": _with_threads(1, lambda: _median_rate(lambda: enc.encode(frames), n_envs, reps))}
+    out[f"encode_{threads}threads"] = _with_threads(threads, lambda: _median_rate(lambda: enc.encode(frames),
+                                                                                 n_envs, reps))
+    out["policy"] = _with_threads(1, lambda: _median_rate(lambda: [policy.act(x, None) for _ in range(20)],
+                                                          20 * n_envs, reps))
+    return out
+
+
+def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, image_size: int, shadow_size: int,
+              steps: int, repeats: int, layouts: list[str], device: str = "cpu", naive: bool = True) -> dict:
+    cores = os.cpu_count() or 1
+    threads = torch.get_num_threads()
     task = get_task(task_id)
     cams = len(task.cameras)
-    enc = build_feature_encoder(encoder, weights, image_size, device)
-    method = MethodSpec("bench", "", "dapg", ("features", "proprio"), encoder=encoder)
-    pipeline = ObservationPipeline(method, enc)
     kwargs = dict(task_id=task_id, image_size=image_size, shadow_size=shadow_size, horizon=steps)
-    env = make(**kwargs)
-    obs, _ = env.reset(seed=0)
-    obs_dim = enc.feature_dim * cams + obs["proprio"].shape[0]
-    policy = GaussianMLP(obs_dim, env.action_space.shape[0], (256, 256))
-    rng = np.random.default_rng(0)
+    load_before = os.getloadavg()
+    stages = stage_limits(kwargs, n_envs, steps, repeats, cores)
+    rows = []
+    for name in encoders:
+        enc = build_feature_encoder(name, weights, image_size, device)
+        pipeline = ObservationPipeline(MethodSpec("bench", "", "dapg", ("features", "proprio"), encoder=name), enc)
+        env = make(**kwargs)
+        obs, _ = env.reset(seed=0)
+        obs_dim = enc.feature_dim * cams + obs["proprio"].shape[0]
+        policy = GaussianMLP(obs_dim, env.action_space.shape[0], (256, 256))
+        row = {"encoder": name, "weights": enc.weights_id.get("weights"), "stages": {}}
+        if naive:
+            rng = np.random.default_rng(0)
 
-    def naive():
-        o, _ = env.reset(seed=0)
-        for _ in range(steps):
-            feats = [enc.encode(o["pixels"][c][None]) for c in range(cams)]  # one image per call
-            x = np.concatenate([*feats, o["proprio"][None]], axis=1)
-            o, *_ = env.step(policy.act(x, rng)[0])
+            def loop():
+                o, _ = env.reset(seed=0)
+                for _ in range(steps):
+                    feats = [enc.encode(o["pixels"][c][None]) for c in range(cams)]  # one image per call
+                    x = np.concatenate([*feats, o["proprio"][None]], axis=1)
+                    o, *_ = env.step(policy.act(x, rng)[0])
+            row["naive"] = _median_rate(loop, steps, repeats)
+        env.close()
+        row["stages"] = {**stages, **encoder_limits(enc, policy, obs_dim, cams, image_size, n_envs, repeats, threads)}
+        s = row["stages"]
+        one_core_ms = {"physics": 1e3 / s["physics"], "render": 1e3 / s["render_lp0"],
+                       "encode": 1e3 / s["encode_1thread"], "policy": 1e3 / s["policy"]}
+        row["one_core_ms_per_sample"] = one_core_ms
+        row["ceiling"] = cores * 1e3 / sum(one_core_ms.values())
+        # On a busy machine `cores` render processes get less than `cores` cores: rendering scales
+        # across processes, so their speed-up over one process is the cores this command had.
+        row["effective_cores"] = min(float(cores), s[f"render_x{cores}_lp0"] / s["render_lp0"])
+        row["ceiling_at_effective_cores"] = row["effective_cores"] * 1e3 / sum(one_core_ms.values())
+        row["bound_by"] = max(one_core_ms, key=one_core_ms.get)
+        row["layouts"] = {}
 
-    naive_rate = _median_rate(naive, steps, repeats)
-    frames = np.stack([env.render_pixels() for _ in range(n_envs)]).reshape(-1, image_size, image_size, 3)
-    encoder_rate = _median_rate(lambda: enc.encode(frames), len(frames), repeats) / cams  # samples/s
-    render_rate = _median_rate(lambda: [env.render_pixels() for _ in range(n_envs)], n_envs, repeats)
-    env.close()
+        def explore(x, rngs, n):
+            mu = policy.act(x[:n], rng=None)
+            return mu + np.stack([r.standard_normal(mu.shape[1]) for r in rngs]).astype(np.float32)
+        for spec in layouts:
+            layout = parse_layout(spec.format(cores=cores), cores)
+            sampler = LockstepSampler(kwargs, n_envs, layout=layout)
+            try:
+                sampler.sample(2 * n_envs, explore, pipeline, 0, 0)  # warm-up: worker start-up, first contexts
+                pids = [p.pid for p in sampler.pool.procs]
+                cpu0 = time.process_time() + _cpu_seconds(pids)
+                rate = _median_rate(lambda: sampler.sample(2 * n_envs, explore, pipeline, 0, 1),
+                                    2 * n_envs * steps, repeats)
+                cpu_ms = 1e3 * (time.process_time() + _cpu_seconds(pids) - cpu0) / (repeats * 2 * n_envs * steps)
+            finally:
+                sampler.close()
+            row["layouts"][layout.spec()] = {"samples_per_s": rate, "of_ceiling": rate / row["ceiling"],
+                                             "of_ceiling_at_effective_cores": rate / row["ceiling_at_effective_cores"],
+                                             "cpu_ms_per_sample": cpu_ms, "cpu_bound": cores * 1e3 / cpu_ms}
+        best = max(row["layouts"].items(), key=lambda kv: kv[1]["samples_per_s"]) if row["layouts"] else None
+        row["best_layout"] = best[0] if best else None
+        rows.append(row)
+    return {"task": task_id, "image_size": image_size, "encoder_input": encoder_input_size(image_size),
+            "shadow_size": shadow_size, "envs_per_group": n_envs, "paths_per_repeat": 2 * n_envs, "steps": steps,
+            "repeats": repeats, "device": device, "cores": cores, "driver_torch_threads": threads,
+            "loadavg_before": [round(v, 2) for v in load_before],
+            "loadavg_after": [round(v, 2) for v in os.getloadavg()], "encoders": rows}
 
-    sampler = LockstepSampler(kwargs, n_envs, workers)
-    explore = lambda x, rngs, n: policy.act(x[:n], rng)  # noqa: E731
-    sampler.sample(n_envs, explore, pipeline, 0, 0)  # warm-up (worker start-up, first contexts)
-    batched_rate = _median_rate(lambda: sampler.sample(n_envs, explore, pipeline, 0, 1), n_envs * steps, repeats)
-    sampler.close()
 
-    # Stage limits: render and encode share the CPU cores here (on a GPU they overlap: min).
-    shared = 1.0 / (1.0 / encoder_rate + 1.0 / render_rate)
-    overlapped = min(encoder_rate, render_rate)
-    limit = shared if device == "cpu" else overlapped
-    return {
-        "task": task_id, "encoder": encoder, "weights": enc.weights_id.get("weights"), "device": device,
-        "envs": n_envs, "workers": workers, "image_size": image_size, "shadow_size": shadow_size,
-        "threads": torch.get_num_threads(), "samples_per_s": {
-            "naive": naive_rate, "batched": batched_rate, "encoder_limit": encoder_rate, "render_limit": render_rate},
-        "batched_over_naive": batched_rate / naive_rate, "stage_limit": limit,
-        "batched_over_stage_limit": batched_rate / limit,
-        "bound_by": "encode" if encoder_rate < render_rate else "render",
-    }
+def format_text(res: dict) -> str:
+    lines = [f"{res['task']}  {res['image_size']} px frames (encoder input {res['encoder_input']})  "
+             f"shadow {res['shadow_size']}  {res['envs_per_group']} envs/group  {res['steps']} steps  "
+             f"medians of {res['repeats']}  {res['cores']} cores  torch threads {res['driver_torch_threads']}",
+             f"load average (1/5/15 min) before {res['loadavg_before']}  after {res['loadavg_after']}"]
+    for row in res["encoders"]:
+        s = row["stages"]
+        lines.append(f"{row['encoder']} ({row['weights']} weights)")
+        lines.append("  stage limits, samples/s (ms per sample):")
+        for key, value in s.items():
+            lines.append(f"    {key:<22}{value:>9.1f}  ({1e3 / value:.2f} ms)")
+        ms = row["one_core_ms_per_sample"]
+        lines.append("  one-core cost per sample: " + " + ".join(f"{k} {v:.2f}" for k, v in ms.items())
+                     + f" = {sum(ms.values()):.2f} ms")
+        lines.append(f"  ceiling ({res['cores']} cores / one-core cost): {row['ceiling']:.1f} samples/s"
+                     f"  (largest cost: {row['bound_by']})")
+        lines.append(f"  ceiling at the {row['effective_cores']:.2f} cores this command got (render_x{res['cores']}"
+                     f" / render_lp0): {row['ceiling_at_effective_cores']:.1f} samples/s")
+        if "naive" in row:
+            lines.append(f"  naive loop (1 env, 1 frame per call): {row['naive']:.1f} samples/s")
+        for spec, r in row["layouts"].items():
+            lines.append(f"  {spec:<42}{r['samples_per_s']:>7.1f} samples/s {100 * r['of_ceiling']:5.1f}% of ceiling"
+                         f" {100 * r['of_ceiling_at_effective_cores']:5.1f}% at effective cores;"
+                         f" CPU {r['cpu_ms_per_sample']:.1f} ms/sample (all cores free: <= {r['cpu_bound']:.0f}/s)")
+    return "\n".join(lines)
 
 
 @click.command("sampler")
 @click.option("--task", "task_id", default="adroit/door", show_default=True)
-@click.option("--encoder", default="resnet34", show_default=True)
-@click.option("--encoder-weights", "weights", default="random", show_default=True, help="imagenet | random | PATH")
-@click.option("--envs", "n_envs", default=8, show_default=True)
-@click.option("--workers", default=0, show_default=True, help="sampler worker processes (0: in-process)")
-@click.option("--image-size", default=256, show_default=True)
+@click.option("--encoder", "encoders", default="resnet34", show_default=True,
+              help="comma-separated encoder ids, each measured in turn")
+@click.option("--encoder-weights", "weights", default="random", show_default=True,
+              help="imagenet | random | PATH, or per encoder (resnet34=random,efficientnet_lite0=imagenet)")
+@click.option("--envs", "n_envs", default=8, show_default=True, help="envs per group (a chunk of trajectories)")
+@click.option("--image-size", default=128, show_default=True, help="rendered frame size (the cpu profile's: 128)")
 @click.option("--shadow-size", default=0, show_default=True)
-@click.option("--steps", default=10, show_default=True, help="steps per env per repeat")
-@click.option("--repeats", default=3, show_default=True)
+@click.option("--steps", default=10, show_default=True, help="steps per episode")
+@click.option("--repeats", default=5, show_default=True)
+@click.option("--layout", "layouts", multiple=True,
+              help="sampler layout to time (repeatable; envpool spec, {cores} is the core count); "
+                   f"default: {'; '.join(DEFAULT_LAYOUTS)}")
 @click.option("--device", default="cpu", show_default=True)
+@click.option("--no-naive", is_flag=True, help="skip the naive one-env loop")
 @click.option("--json", "as_json", is_flag=True)
-def command(task_id, encoder, weights, n_envs, workers, image_size, shadow_size, steps, repeats, device, as_json):
-    """Samples/s of the naive loop, the batched sampler and the encoder alone, as ratios."""
-    res = run_bench(task_id, encoder, weights, n_envs, workers, image_size, shadow_size, steps, repeats, device)
-    if as_json:
-        click.echo(json.dumps(res, indent=2))
-        return
-    r = res["samples_per_s"]
-    click.echo(f"{task_id}  {encoder} ({res['weights']})  {n_envs} envs  {image_size}px  {device}")
-    for name in ("naive", "batched", "encoder_limit", "render_limit"):
-        click.echo(f"  {name:<14}{r[name]:>9.2f} samples/s")
-    click.echo(f"  batched / naive        {res['batched_over_naive']:.2f}x")
-    click.echo(f"  batched / stage limit  {100 * res['batched_over_stage_limit']:.0f}%  (bound by {res['bound_by']})")
+def command(task_id, encoders, weights, n_envs, image_size, shadow_size, steps, repeats, layouts, device, no_naive,
+            as_json):
+    """Stage limits (physics, render, encode, policy), the pipeline ceiling, and samples/s per layout."""
+    res = run_bench(task_id, [e.strip() for e in encoders.split(",") if e.strip()], weights, n_envs, image_size,
+                    shadow_size, steps, repeats, list(layouts or DEFAULT_LAYOUTS), device, naive=not no_naive)
+    click.echo(json.dumps(res, indent=2) if as_json else format_text(res))
