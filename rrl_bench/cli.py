@@ -18,7 +18,8 @@ _LAZY = {
 _BENCH = {
     "render": ("rrl_bench.bench_render", "command", "per-task step and render cost"),
     "encoders": ("rrl_bench.encoders.bench", "command", "encoder throughput, batched vs one at a time"),
-    "sampler": ("rrl_bench.algos.dapg.sampler_bench", "command", "naive loop vs batched sampler vs encoder limit"),
+    "sampler": ("rrl_bench.algos.dapg.sampler_bench", "command", "stage limits, pipeline ceiling, samples/s per layout"),
+    "gpu": ("rrl_bench.algos.dapg.gpu_bench", "command", "the sampler's stages on CUDA (fp16, EGL), one JSON line"),
     "sac": ("rrl_bench.algos.sac.bench", "command", "SAC-family env and update steps/s"),
     "sac-learn": ("rrl_bench.algos.sac.bench", "learn_command", "train a SAC method to a budget and evaluate"),
 }
