@@ -10,10 +10,14 @@ Stages, each alone, medians of `repeats` (a few seconds each):
   policy    the policy MLP on one step's batch
 Ceiling: `cores / (sum of the stages' one-core costs per sample)`: no layout can go faster,
 since every sample costs that much CPU time somewhere and the machine has `cores` of it.
-Then the sampler itself in each `--layout` (envpool.Layout specs), on 2 chunks of `--envs`
-trajectories (the cpu profile's 20 trajectories on 10 envs have 2), as samples/s and as
-a share of the ceiling. (a) the naive loop (one env, one frame per encoder call, the
-original code's shape) is printed too.
+It is printed three ways: from wall-clock costs at all `cores`; at the cores this command
+actually got (on a busy machine `cores` render processes speed up less than `cores`x);
+and from CPU time (process_time: waiting for a busy core does not count), the ceiling the
+machine has with its cores free. Then the sampler itself in each `--layout` (envpool
+specs), on 2 chunks of `--envs` trajectories (the cpu profile's 20 trajectories on 10
+envs have 2): samples/s, the share of each ceiling, and its own CPU time per sample
+(driver and workers), whose ratio to the stages' sum is its efficiency. The naive loop
+(one env, one frame per encoder call, the original code's shape) is printed too.
 """
 from __future__ import annotations
 
@@ -38,13 +42,19 @@ from rrl_bench.tasks import get_task, make
 DEFAULT_LAYOUTS = ("simple", "simple,workers={cores},render_threads=0", "overlapped,workers={cores},render_threads=0")
 
 
-def _median_rate(fn, work: int, repeats: int) -> float:
-    rates = []
+def _measure(fn, work: int, repeats: int) -> tuple[float, float]:
+    """(median units/s, median CPU ms per unit of this process, all its threads)."""
+    rates, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         fn()
         rates.append(work / (time.perf_counter() - t0))
-    return statistics.median(rates)
+        cpu.append(1e3 * (time.process_time() - c0) / work)
+    return statistics.median(rates), statistics.median(cpu)
+
+
+def _median_rate(fn, work: int, repeats: int) -> float:
+    return _measure(fn, work, repeats)[0]
 
 
 # -- render, in fresh processes (LP_NUM_THREADS is read once per process) ----------------------
@@ -54,7 +64,7 @@ def _render_init(lp_threads):
     os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
-def _render_job(kwargs: dict, frames: int, repeats: int, barrier) -> list[float]:
+def _render_job(kwargs: dict, frames: int, repeats: int, barrier) -> list[tuple[float, float]]:
     env = make(**kwargs)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -66,17 +76,17 @@ def _render_job(kwargs: dict, frames: int, repeats: int, barrier) -> list[float]
             env.step(rng.uniform(-1, 1, env.action_space.shape))
             states.append(env.sim.get_sim_state())
         barrier.wait()
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         for st in states:
             env.sim.set_sim_state(st)
             env.render_pixels()
-        durations.append(time.perf_counter() - t0)
+        durations.append((time.perf_counter() - t0, time.process_time() - c0))
     env.close()
     return durations
 
 
-def render_rate(kwargs: dict, lp_threads: int | None, procs: int, frames: int, repeats: int) -> float:
-    """Samples/s of `procs` processes rendering at once (each its own env), median over repeats."""
+def render_rate(kwargs: dict, lp_threads: int | None, procs: int, frames: int, repeats: int) -> tuple[float, float]:
+    """(samples/s of `procs` processes rendering at once, each its own env; CPU ms per frame), medians."""
     from concurrent.futures import ProcessPoolExecutor
 
     ctx = mp.get_context("spawn")
@@ -85,7 +95,9 @@ def render_rate(kwargs: dict, lp_threads: int | None, procs: int, frames: int, r
         with ProcessPoolExecutor(procs, mp_context=ctx, initializer=_render_init, initargs=(lp_threads,)) as pool:
             jobs = [pool.submit(_render_job, kwargs, frames, repeats, barrier) for _ in range(procs)]
             runs = [f.result() for f in jobs]
-    return statistics.median(procs * frames / max(run[r] for run in runs) for r in range(repeats))
+    rate = statistics.median(procs * frames / max(run[r][0] for run in runs) for r in range(repeats))
+    cpu = statistics.median(1e3 * sum(run[r][1] for run in runs) / (procs * frames) for r in range(repeats))
+    return rate, cpu
 
 
 class _NoBarrier:
@@ -116,8 +128,8 @@ def _with_threads(n: int, fn):
         torch.set_num_threads(before)
 
 
-def stage_limits(kwargs: dict, n_envs: int, steps: int, repeats: int, cores: int) -> dict:
-    """Physics and render limits (encoder-independent), samples/s."""
+def stage_limits(kwargs: dict, n_envs: int, steps: int, repeats: int, cores: int) -> tuple[dict, dict]:
+    """Physics and render limits (encoder-independent): samples/s, and CPU ms per sample."""
     env = make(**{**kwargs, "pixels": False})
     env.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -127,28 +139,31 @@ def stage_limits(kwargs: dict, n_envs: int, steps: int, repeats: int, cores: int
         for i, a in enumerate(actions):
             if env.step(a)[3]:
                 env.reset(seed=i)
-    out = {"physics": _median_rate(physics, len(actions), repeats)}
+    out, cpu = {}, {}
+    out["physics"], cpu["physics"] = _measure(physics, len(actions), repeats)
     env.close()
     frames = n_envs * steps // 2
     for lp in sorted({0, 1, cores}):
-        out[f"render_lp{lp}"] = render_rate(kwargs, lp, 1, frames, repeats)
-    out[f"render_x{cores}_lp0"] = render_rate(kwargs, 0, cores, frames, repeats)
-    return out
+        out[f"render_lp{lp}"], cpu[f"render_lp{lp}"] = render_rate(kwargs, lp, 1, frames, repeats)
+    out[f"render_x{cores}_lp0"], cpu[f"render_x{cores}_lp0"] = render_rate(kwargs, 0, cores, frames, repeats)
+    return out, cpu
 
 
 def encoder_limits(enc, policy, obs_dim: int, cams: int, image_size: int, n_envs: int, repeats: int,
-                   threads: int) -> dict:
+                   threads: int) -> tuple[dict, dict]:
     rng = np.random.default_rng(0)
     frames = rng.integers(0, 256, (n_envs, cams, image_size, image_size, 3), dtype=np.uint8)
     x = rng.standard_normal((n_envs, obs_dim)).astype(np.float32)
     enc.encode(frames)  # warm-up (first-call allocations)
     reps = max(repeats, 5)
-    out = {"encode_1thread": _with_threads(1, lambda: _median_rate(lambda: enc.encode(frames), n_envs, reps))}
-    out[f"encode_{threads}threads"] = _with_threads(threads, lambda: _median_rate(lambda: enc.encode(frames),
-                                                                                 n_envs, reps))
-    out["policy"] = _with_threads(1, lambda: _median_rate(lambda: [policy.act(x, None) for _ in range(20)],
-                                                          20 * n_envs, reps))
-    return out
+    out, cpu = {}, {}
+    out["encode_1thread"], cpu["encode_1thread"] = _with_threads(
+        1, lambda: _measure(lambda: enc.encode(frames), n_envs, reps))
+    out[f"encode_{threads}threads"], cpu[f"encode_{threads}threads"] = _with_threads(
+        threads, lambda: _measure(lambda: enc.encode(frames), n_envs, reps))
+    out["policy"], cpu["policy"] = _with_threads(
+        1, lambda: _measure(lambda: [policy.act(x, None) for _ in range(20)], 20 * n_envs, reps))
+    return out, cpu
 
 
 def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, image_size: int, shadow_size: int,
@@ -159,7 +174,7 @@ def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, imag
     cams = len(task.cameras)
     kwargs = dict(task_id=task_id, image_size=image_size, shadow_size=shadow_size, horizon=steps)
     load_before = os.getloadavg()
-    stages = stage_limits(kwargs, n_envs, steps, repeats, cores)
+    stages, stages_cpu = stage_limits(kwargs, n_envs, steps, repeats, cores)
     rows = []
     for name in encoders:
         enc = build_feature_encoder(name, weights, image_size, device)
@@ -180,8 +195,9 @@ def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, imag
                     o, *_ = env.step(policy.act(x, rng)[0])
             row["naive"] = _median_rate(loop, steps, repeats)
         env.close()
-        row["stages"] = {**stages, **encoder_limits(enc, policy, obs_dim, cams, image_size, n_envs, repeats, threads)}
-        s = row["stages"]
+        enc_rates, enc_cpu = encoder_limits(enc, policy, obs_dim, cams, image_size, n_envs, repeats, threads)
+        row["stages"], row["stages_cpu_ms"] = {**stages, **enc_rates}, {**stages_cpu, **enc_cpu}
+        s, c = row["stages"], row["stages_cpu_ms"]
         one_core_ms = {"physics": 1e3 / s["physics"], "render": 1e3 / s["render_lp0"],
                        "encode": 1e3 / s["encode_1thread"], "policy": 1e3 / s["policy"]}
         row["one_core_ms_per_sample"] = one_core_ms
@@ -190,6 +206,12 @@ def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, imag
         # across processes, so their speed-up over one process is the cores this command had.
         row["effective_cores"] = min(float(cores), s[f"render_x{cores}_lp0"] / s["render_lp0"])
         row["ceiling_at_effective_cores"] = row["effective_cores"] * 1e3 / sum(one_core_ms.values())
+        # The same from CPU time, which waiting for a busy core does not inflate: the ceiling
+        # this machine would have with its cores free.
+        cpu_ms = {"physics": c["physics"], "render": c["render_lp0"], "encode": c["encode_1thread"],
+                  "policy": c["policy"]}
+        row["cpu_ms_per_sample"] = cpu_ms
+        row["ceiling_cpu"] = cores * 1e3 / sum(cpu_ms.values())
         row["bound_by"] = max(one_core_ms, key=one_core_ms.get)
         row["layouts"] = {}
 
@@ -210,7 +232,8 @@ def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, imag
                 sampler.close()
             row["layouts"][layout.spec()] = {"samples_per_s": rate, "of_ceiling": rate / row["ceiling"],
                                              "of_ceiling_at_effective_cores": rate / row["ceiling_at_effective_cores"],
-                                             "cpu_ms_per_sample": cpu_ms, "cpu_bound": cores * 1e3 / cpu_ms}
+                                             "cpu_ms_per_sample": cpu_ms, "cpu_bound": cores * 1e3 / cpu_ms,
+                                             "cpu_efficiency": sum(row["cpu_ms_per_sample"].values()) / cpu_ms}
         best = max(row["layouts"].items(), key=lambda kv: kv[1]["samples_per_s"]) if row["layouts"] else None
         row["best_layout"] = best[0] if best else None
         rows.append(row)
@@ -229,9 +252,10 @@ def format_text(res: dict) -> str:
     for row in res["encoders"]:
         s = row["stages"]
         lines.append(f"{row['encoder']} ({row['weights']} weights)")
-        lines.append("  stage limits, samples/s (ms per sample):")
+        c = row["stages_cpu_ms"]
+        lines.append("  stage limits, samples/s (wall ms per sample; CPU ms per sample):")
         for key, value in s.items():
-            lines.append(f"    {key:<22}{value:>9.1f}  ({1e3 / value:.2f} ms)")
+            lines.append(f"    {key:<22}{value:>9.1f}  ({1e3 / value:.2f} ms; CPU {c[key]:.2f} ms)")
         ms = row["one_core_ms_per_sample"]
         lines.append("  one-core cost per sample: " + " + ".join(f"{k} {v:.2f}" for k, v in ms.items())
                      + f" = {sum(ms.values()):.2f} ms")
@@ -239,12 +263,16 @@ def format_text(res: dict) -> str:
                      f"  (largest cost: {row['bound_by']})")
         lines.append(f"  ceiling at the {row['effective_cores']:.2f} cores this command got (render_x{res['cores']}"
                      f" / render_lp0): {row['ceiling_at_effective_cores']:.1f} samples/s")
+        cm = row["cpu_ms_per_sample"]
+        lines.append("  one-core CPU per sample: " + " + ".join(f"{k} {v:.2f}" for k, v in cm.items())
+                     + f" = {sum(cm.values()):.2f} ms -> ceiling with the cores free {row['ceiling_cpu']:.1f} samples/s")
         if "naive" in row:
             lines.append(f"  naive loop (1 env, 1 frame per call): {row['naive']:.1f} samples/s")
         for spec, r in row["layouts"].items():
             lines.append(f"  {spec:<42}{r['samples_per_s']:>7.1f} samples/s {100 * r['of_ceiling']:5.1f}% of ceiling"
                          f" {100 * r['of_ceiling_at_effective_cores']:5.1f}% at effective cores;"
-                         f" CPU {r['cpu_ms_per_sample']:.1f} ms/sample (all cores free: <= {r['cpu_bound']:.0f}/s)")
+                         f" CPU {r['cpu_ms_per_sample']:.1f} ms/sample (efficiency {100 * r['cpu_efficiency']:.0f}%;"
+                         f" cores free: <= {r['cpu_bound']:.0f}/s)")
     return "\n".join(lines)
 
 
