@@ -90,7 +90,11 @@ def bc_probe(task_id, path, n, source, episodes, epochs, bc_seeds, as_json):
         raise click.UsageError("give exactly one of --task and --file")
     torch.set_num_threads(1)  # batch-32 updates are overhead-bound; more threads only contend
     try:
-        ds = _first(load_demos(path), min(n, len(load_demos(path)))) if path else get_demos(task_id, n, source=source)
+        if path:
+            ds = load_demos(path)
+            ds = _first(ds, min(n, len(ds)))
+        else:
+            ds = get_demos(task_id, n, source=source)
         r = probe_demoset(ds, episodes, epochs, [int(s) for s in bc_seeds.split(",")])
     except ValueError as e:
         _fail(e)

@@ -29,13 +29,14 @@ DEFAULT_SHADOW_SIZE = 1024  # chosen by measurement: see README "Render quality"
 _OPEN_RENDERERS: "weakref.WeakSet[mujoco.Renderer]" = weakref.WeakSet()
 
 
-_HOOKED = []  # non-empty once the atexit hook is registered
+_hooked = False  # the atexit hook is registered
 
 
 def _track(renderer: mujoco.Renderer) -> mujoco.Renderer:
-    if not _HOOKED:
+    global _hooked
+    if not _hooked:
         atexit.register(_close_open_renderers)
-        _HOOKED.append(True)
+        _hooked = True
     _OPEN_RENDERERS.add(renderer)
     return renderer
 
