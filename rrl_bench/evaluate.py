@@ -32,20 +32,20 @@ def evaluate(agent, task: TaskSpec, condition: str, n_episodes: int, profile: Pr
              max_envs: int = 4, progress=lambda done, total: None, layout: Layout | None = None) -> dict:
     """Mean-action episodes from the fixed eval seeds, `max_envs` in lockstep.
 
-    layout: where envs live (envpool). Without one: the machine's default for pixel agents
-    that declare `stateless = True` (their act depends on its input alone, so two batches
-    may interleave: the DAPG family), else the simple layout in the driver (agents with
-    per-episode state, e.g. the SAC family's frame stacks, and state agents).
+    layout: where envs live (envpool). Without one: the machine's default for pixel agents,
+    the simple layout in the driver for state agents.
+
+    Agents with per-episode state (the SAC family's frame stacks) give each batch of episodes
+    its own act function through `agent.episodes(seeds)`, so batches may interleave; for the
+    others `agent.act` depends on its input alone.
     """
     seeds = eval_seeds(n_episodes)
     n_envs = min(max_envs, n_episodes)
     if layout is None:
         layout = choose_layout(pixels=agent.needs_pixels, frames=n_episodes * profile.horizon(task.horizon),
                                chunks=-(-n_episodes // n_envs))
-        if not getattr(agent, "stateless", False) or not agent.needs_pixels:
+        if not agent.needs_pixels:
             layout = Layout("simple", 0, None, "default")
-    if layout.groups > 1 and not getattr(agent, "stateless", False):
-        raise ValueError(f"the {layout.kind} layout interleaves episode batches; this agent keeps per-episode state")
     make_kwargs = dict(task_id=task.id, condition=condition, image_size=profile.image_size, pixels=agent.needs_pixels,
                        shadow_size=profile.shadow_size, horizon=profile.horizon(task.horizon))
     finished, t_act, t0 = [0], [0.0], time.perf_counter()
@@ -54,12 +54,11 @@ def evaluate(agent, task: TaskSpec, condition: str, n_episodes: int, profile: Pr
         resets = yield ("reset", batch)
         obs = [o for o, _ in resets]
         returns, goals, length = np.zeros(len(batch)), np.zeros(len(batch), int), 0
-        if hasattr(agent, "reset"):  # per-episode agent state (frame stacks, random streams)
-            agent.reset(batch)
+        act = agent.episodes(batch) if hasattr(agent, "episodes") else agent.act
         done = False
         while not done:
             t1 = time.perf_counter()
-            actions = agent.act(stack_obs(obs))
+            actions = act(stack_obs(obs))
             t_act[0] += time.perf_counter() - t1
             results = yield ("step", actions[:len(batch)])
             obs = []

@@ -15,13 +15,15 @@ class RandomAgent:
         self.low, self.high, self.seed = low, high, seed
         self.rng = seeding.rng(seed, "random-policy")
 
-    def reset(self, episode_seeds: list[int]) -> None:
-        # Tie the stream to the episodes, so a resumed evaluation draws what a fresh one would.
-        self.rng = seeding.rng(self.seed, "random-policy", *episode_seeds)
+    def episodes(self, episode_seeds: list[int]):
+        """The act function for one batch of episodes. Its stream is tied to the episodes,
+        so a resumed evaluation draws what a fresh one would."""
+        rng = seeding.rng(self.seed, "random-policy", *episode_seeds)
 
-    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        n = len(next(iter(obs.values())))
-        return self.rng.uniform(self.low, self.high, size=(n, len(self.low))).astype(np.float32)
+        def act(obs: dict[str, np.ndarray]) -> np.ndarray:
+            n = len(next(iter(obs.values())))
+            return rng.uniform(self.low, self.high, size=(n, len(self.low))).astype(np.float32)
+        return act
 
     def provenance(self) -> dict:
         return {"encoder": None, "weights": None}

@@ -90,9 +90,7 @@ def config_for(profile: str, task_id: str, pixels: bool) -> DAPGConfig:
 
 
 class PolicyAgent:
-    """Deterministic (mean-action) agent for evaluation."""
-
-    stateless = True  # act() depends on its input alone: evaluation may interleave episode batches
+    """Deterministic (mean-action) agent for evaluation; act() depends on its input alone."""
 
     def __init__(self, policy: GaussianMLP, pipeline: ObservationPipeline, extra: dict):
         self.policy, self.pipeline, self.extra = policy, pipeline, extra

@@ -15,6 +15,7 @@ same seed, also after a resume) and per-episode return and goal counts for the c
 """
 from __future__ import annotations
 
+import copy
 import time
 
 import gymnasium as gym
@@ -74,6 +75,12 @@ class ObservationView:
     def reset(self) -> None:
         """Forget the frame stacks: the next observe() starts new episodes."""
         self._stack = None
+
+    def fork(self) -> "ObservationView":
+        """A view with its own (empty) frame stacks, sharing the encoder and the timers."""
+        other = copy.copy(self)
+        other._stack = None
+        return other
 
     def prepare(self, raw: dict[str, np.ndarray]) -> np.ndarray:
         """One stack item per env: resized frames or frozen features, (n, *item_shape)."""

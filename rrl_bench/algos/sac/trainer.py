@@ -236,12 +236,15 @@ class SacAgent:
         self.needs_pixels = view.needs_pixels
         self.policy.set_training_mode(False)
 
-    def reset(self, episode_seeds: list[int]) -> None:
-        self.view.reset()  # new episodes: frame stacks start from their first frame again
+    def episodes(self, episode_seeds: list[int]):
+        """The act function for one batch of new episodes: its own frame stacks, so batches
+        may interleave (the overlapped evaluation layout)."""
+        view = self.view.fork()
 
-    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        actions, _ = self.policy.predict(self.view.observe(obs), deterministic=True)
-        return np.asarray(actions, dtype=np.float32).reshape(len(next(iter(obs.values()))), -1)
+        def act(obs: dict[str, np.ndarray]) -> np.ndarray:
+            actions, _ = self.policy.predict(view.observe(obs), deterministic=True)
+            return np.asarray(actions, dtype=np.float32).reshape(len(next(iter(obs.values()))), -1)
+        return act
 
     def provenance(self) -> dict:
         return dict(self._provenance)

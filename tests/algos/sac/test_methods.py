@@ -96,12 +96,10 @@ def test_method_trains_writes_curve_and_evaluates(tmp_path, cartpole_store, task
     # the harness's evaluator drives the agent: several envs in lockstep, finite returns
     result = evaluate(agent, ctx.task, "clean", 2, SMOKE)
     assert result["n_episodes"] == 2 and np.isfinite(result["mean_return"])
-    # deterministic actions: the same observations after a reset give the same actions
+    # deterministic actions: the same observations in a new batch of episodes give the same actions
     obs = _random_obs(ctx, n=2)
-    agent.reset([0, 1])
-    first = agent.act(obs)
-    agent.reset([0, 1])
-    assert first.shape == (2, agent.policy.action_space.shape[0]) and np.array_equal(first, agent.act(obs))
+    first = agent.episodes([0, 1])(obs)
+    assert first.shape == (2, agent.policy.action_space.shape[0]) and np.array_equal(first, agent.episodes([0, 1])(obs))
     assert np.abs(first).max() <= 1.0
 
 
@@ -113,13 +111,37 @@ def _random_obs(ctx: RunContext, n: int) -> dict:
                 rng.normal(size=(n, *sp.shape)).astype(sp.dtype)) for k, sp in space.spaces.items()}
 
 
+def test_frame_stacks_of_interleaved_episode_batches_stay_apart(tmp_path):
+    """The overlapped evaluation layout steps two batches in turn: each keeps its own stacks,
+    so the scores and every episode equal the simple layout's."""
+    from dataclasses import replace
+
+    from rrl_bench.envpool import Layout
+
+    ctx = _ctx(tmp_path, "adroit/door", "FERM")
+    agent = sac.train(ctx)
+    a, b = agent.episodes([0]), agent.episodes([1])
+    obs = _random_obs(ctx, n=1)
+    other = _random_obs(ctx, n=1) | {"pixels": np.zeros_like(obs["pixels"])}
+    a(obs)
+    b(other)  # another batch's frames must not enter a's stack
+    second = a(obs)
+    alone = agent.episodes([0])
+    alone(obs)
+    assert np.array_equal(second, alone(obs))
+    profile = replace(SMOKE, horizon_cap=3)
+    runs = [evaluate(agent, ctx.task, "object-color", 4, profile, max_envs=2, layout=layout)
+            for layout in (Layout("simple", 0), Layout("overlapped", 2, 1))]
+    assert runs[0]["episodes"] == runs[1]["episodes"] and runs[1]["sampler"]["kind"] == "overlapped"
+
+
 def test_finished_run_is_loaded_not_retrained(tmp_path, monkeypatch):
     ctx = _ctx(tmp_path, "dmc/cartpole-swingup", "State SAC")
     first = sac.train(ctx)
     obs = _random_obs(ctx, n=3)
     monkeypatch.setattr(RadSAC, "learn", lambda *a, **k: pytest.fail("a finished run must not train again"))
     again = sac.train(ctx)
-    assert np.array_equal(first.act(obs), again.act(obs))
+    assert np.array_equal(first.episodes([0, 1, 2])(obs), again.episodes([0, 1, 2])(obs))
     assert again.provenance()["env_steps"] == 200
 
 
