@@ -8,7 +8,8 @@ Stages, each alone, medians of `repeats` (a few seconds each):
             at once (all cores)
   encode    the frozen encoder on one step's batch, at 1 torch thread and at the driver's count
   policy    the policy MLP on one step's batch
-Ceiling: `cores / (sum of the stages' one-core costs per sample)`: no layout can go faster,
+Ceiling: `cores / (sum of the stages' one-core costs per sample)`, where a sample's render
+cost counts its share of the reset frames ((steps + 1) / steps frames): no layout can go faster,
 since every sample costs that much CPU time somewhere and the machine has `cores` of it.
 It is printed three ways: from wall-clock costs at all `cores`; at the cores this command
 actually got (on a busy machine `cores` render processes speed up less than `cores`x);
@@ -167,9 +168,12 @@ def encoder_limits(enc, policy, obs_dim: int, cams: int, image_size: int, n_envs
 
 
 def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, image_size: int, shadow_size: int,
-              steps: int, repeats: int, layouts: list[str], device: str = "cpu", naive: bool = True) -> dict:
+              steps: int, repeats: int, layouts: list[str], device: str = "cpu", naive: bool = True,
+              torch_threads: list[int] | None = None) -> dict:
+    """torch_threads: the driver's torch thread counts to time each layout at (default: its current one)."""
     cores = os.cpu_count() or 1
     threads = torch.get_num_threads()
+    thread_counts = list(torch_threads or [threads])
     task = get_task(task_id)
     cams = len(task.cameras)
     kwargs = dict(task_id=task_id, image_size=image_size, shadow_size=shadow_size, horizon=steps)
@@ -198,7 +202,9 @@ def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, imag
         enc_rates, enc_cpu = encoder_limits(enc, policy, obs_dim, cams, image_size, n_envs, repeats, threads)
         row["stages"], row["stages_cpu_ms"] = {**stages, **enc_rates}, {**stages_cpu, **enc_cpu}
         s, c = row["stages"], row["stages_cpu_ms"]
-        one_core_ms = {"physics": 1e3 / s["physics"], "render": 1e3 / s["render_lp0"],
+        # Each episode renders its reset frame too: steps + 1 frames per `steps` samples.
+        frames_per_sample = (steps + 1) / steps
+        one_core_ms = {"physics": 1e3 / s["physics"], "render": frames_per_sample * 1e3 / s["render_lp0"],
                        "encode": 1e3 / s["encode_1thread"], "policy": 1e3 / s["policy"]}
         row["one_core_ms_per_sample"] = one_core_ms
         row["ceiling"] = cores * 1e3 / sum(one_core_ms.values())
@@ -208,7 +214,7 @@ def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, imag
         row["ceiling_at_effective_cores"] = row["effective_cores"] * 1e3 / sum(one_core_ms.values())
         # The same from CPU time, which waiting for a busy core does not inflate: the ceiling
         # this machine would have with its cores free.
-        cpu_ms = {"physics": c["physics"], "render": c["render_lp0"], "encode": c["encode_1thread"],
+        cpu_ms = {"physics": c["physics"], "render": frames_per_sample * c["render_lp0"], "encode": c["encode_1thread"],
                   "policy": c["policy"]}
         row["cpu_ms_per_sample"] = cpu_ms
         row["ceiling_cpu"] = cores * 1e3 / sum(cpu_ms.values())
@@ -220,20 +226,10 @@ def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, imag
             return mu + np.stack([r.standard_normal(mu.shape[1]) for r in rngs]).astype(np.float32)
         for spec in layouts:
             layout = parse_layout(spec.format(cores=cores), cores)
-            sampler = LockstepSampler(kwargs, n_envs, layout=layout)
-            try:
-                sampler.sample(2 * n_envs, explore, pipeline, 0, 0)  # warm-up: worker start-up, first contexts
-                pids = [p.pid for p in sampler.pool.procs]
-                cpu0 = time.process_time() + _cpu_seconds(pids)
-                rate = _median_rate(lambda: sampler.sample(2 * n_envs, explore, pipeline, 0, 1),
-                                    2 * n_envs * steps, repeats)
-                cpu_ms = 1e3 * (time.process_time() + _cpu_seconds(pids) - cpu0) / (repeats * 2 * n_envs * steps)
-            finally:
-                sampler.close()
-            row["layouts"][layout.spec()] = {"samples_per_s": rate, "of_ceiling": rate / row["ceiling"],
-                                             "of_ceiling_at_effective_cores": rate / row["ceiling_at_effective_cores"],
-                                             "cpu_ms_per_sample": cpu_ms, "cpu_bound": cores * 1e3 / cpu_ms,
-                                             "cpu_efficiency": sum(row["cpu_ms_per_sample"].values()) / cpu_ms}
+            for n_threads in thread_counts:
+                key = layout.spec() + (f" torch_threads={n_threads}" if torch_threads else "")
+                row["layouts"][key] = _with_threads(n_threads, lambda: _time_layout(
+                    kwargs, n_envs, steps, repeats, layout, explore, pipeline, cores, row))
         best = max(row["layouts"].items(), key=lambda kv: kv[1]["samples_per_s"]) if row["layouts"] else None
         row["best_layout"] = best[0] if best else None
         rows.append(row)
@@ -242,6 +238,22 @@ def run_bench(task_id: str, encoders: list[str], weights: str, n_envs: int, imag
             "repeats": repeats, "device": device, "cores": cores, "driver_torch_threads": threads,
             "loadavg_before": [round(v, 2) for v in load_before],
             "loadavg_after": [round(v, 2) for v in os.getloadavg()], "encoders": rows}
+
+
+def _time_layout(kwargs, n_envs, steps, repeats, layout, explore, pipeline, cores, row) -> dict:
+    sampler = LockstepSampler(kwargs, n_envs, layout=layout)
+    try:
+        sampler.sample(2 * n_envs, explore, pipeline, 0, 0)  # warm-up: worker start-up, first contexts
+        pids = [p.pid for p in sampler.pool.procs]
+        cpu0 = time.process_time() + _cpu_seconds(pids)
+        rate = _median_rate(lambda: sampler.sample(2 * n_envs, explore, pipeline, 0, 1), 2 * n_envs * steps, repeats)
+        cpu_ms = 1e3 * (time.process_time() + _cpu_seconds(pids) - cpu0) / (repeats * 2 * n_envs * steps)
+    finally:
+        sampler.close()
+    return {"samples_per_s": rate, "of_ceiling": rate / row["ceiling"],
+            "of_ceiling_at_effective_cores": rate / row["ceiling_at_effective_cores"],
+            "cpu_ms_per_sample": cpu_ms, "cpu_bound": cores * 1e3 / cpu_ms,
+            "cpu_efficiency": sum(row["cpu_ms_per_sample"].values()) / cpu_ms}
 
 
 def format_text(res: dict) -> str:
@@ -269,7 +281,7 @@ def format_text(res: dict) -> str:
         if "naive" in row:
             lines.append(f"  naive loop (1 env, 1 frame per call): {row['naive']:.1f} samples/s")
         for spec, r in row["layouts"].items():
-            lines.append(f"  {spec:<42}{r['samples_per_s']:>7.1f} samples/s {100 * r['of_ceiling']:5.1f}% of ceiling"
+            lines.append(f"  {spec:<58}{r['samples_per_s']:>7.1f} samples/s {100 * r['of_ceiling']:5.1f}% of ceiling"
                          f" {100 * r['of_ceiling_at_effective_cores']:5.1f}% at effective cores;"
                          f" CPU {r['cpu_ms_per_sample']:.1f} ms/sample (efficiency {100 * r['cpu_efficiency']:.0f}%;"
                          f" cores free: <= {r['cpu_bound']:.0f}/s)")
@@ -290,12 +302,15 @@ def format_text(res: dict) -> str:
 @click.option("--layout", "layouts", multiple=True,
               help="sampler layout to time (repeatable; envpool spec, {cores} is the core count); "
                    f"default: {'; '.join(DEFAULT_LAYOUTS)}")
+@click.option("--torch-threads", default="", help="comma-separated driver torch thread counts to time each layout "
+              "at (default: the driver's current count)")
 @click.option("--device", default="cpu", show_default=True)
 @click.option("--no-naive", is_flag=True, help="skip the naive one-env loop")
 @click.option("--json", "as_json", is_flag=True)
-def command(task_id, encoders, weights, n_envs, image_size, shadow_size, steps, repeats, layouts, device, no_naive,
-            as_json):
+def command(task_id, encoders, weights, n_envs, image_size, shadow_size, steps, repeats, layouts, torch_threads, device,
+            no_naive, as_json):
     """Stage limits (physics, render, encode, policy), the pipeline ceiling, and samples/s per layout."""
     res = run_bench(task_id, [e.strip() for e in encoders.split(",") if e.strip()], weights, n_envs, image_size,
-                    shadow_size, steps, repeats, list(layouts or DEFAULT_LAYOUTS), device, naive=not no_naive)
+                    shadow_size, steps, repeats, list(layouts or DEFAULT_LAYOUTS), device, naive=not no_naive,
+                    torch_threads=[int(t) for t in torch_threads.split(",") if t.strip()] or None)
     click.echo(json.dumps(res, indent=2) if as_json else format_text(res))
