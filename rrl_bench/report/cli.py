@@ -106,16 +106,19 @@ _FILE = click.option("--file", "path", type=click.Path(dir_okay=False, path_type
 @click.argument("results", type=click.Path(path_type=Path))
 @_FILE
 @click.option("--allow-unofficial", is_flag=True, help="accept smoke-profile and random-weights rows (labelled)")
-def add(results, path, allow_unofficial):
+@click.option("--replace", is_flag=True, help="drop earlier rows of the same suite, task, method, weights, "
+              "condition and metric first (a suite re-added with more runs in)")
+def add(results, path, allow_unofficial, replace):
     """Append the scores of a suite results.json or report results.json."""
     from rrl_bench.report import leaderboard as lb
 
     try:
         summary = _summary_of(results)
-        added, dup = lb.append(path, lb.rows_from_summary(summary, allow_unofficial))
+        added, dup, replaced = lb.append(path, lb.rows_from_summary(summary, allow_unofficial), replace=replace)
     except (ValueError, OSError) as exc:
         _fail(str(exc).splitlines()[0], 2 if isinstance(exc, ReportInputError) else 1)
-    click.echo(f"{path}: added {added} rows" + (f", skipped {dup} already present" if dup else ""))
+    click.echo(f"{path}: added {added} rows" + (f", skipped {dup} already present" if dup else "")
+               + (f", replaced {replaced} earlier rows" if replaced else ""))
 
 
 @leaderboard.command("add-paper")
@@ -125,7 +128,7 @@ def add_paper(path):
     from rrl_bench.report import leaderboard as lb
     from rrl_bench.report.paper import paper_rows
 
-    added, dup = lb.append(path, paper_rows())
+    added, dup, _ = lb.append(path, paper_rows())
     click.echo(f"{path}: added {added} rows" + (f", skipped {dup} already present" if dup else ""))
 
 

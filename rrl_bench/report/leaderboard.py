@@ -98,21 +98,39 @@ def _identity(cells: list[str]) -> tuple:
     return tuple(c for name, c in zip(LEADERBOARD_COLUMNS, cells) if name != "date")
 
 
-def append(path: Path | str, rows: list[dict]) -> tuple[int, int]:
-    """Append rows atomically under the lock; returns (added, skipped as duplicates)."""
+SLOT = ("suite", "task", "method", "encoder", "weights", "condition", "metric", "source")
+
+
+def _slot(cells: list[str]) -> tuple:
+    """What a row is a score of: a newer result for the same slot supersedes it (--replace)."""
+    return tuple(c for name, c in zip(LEADERBOARD_COLUMNS, cells) if name in SLOT)
+
+
+def append(path: Path | str, rows: list[dict], replace: bool = False) -> tuple[int, int, int]:
+    """Append rows atomically under the lock; returns (added, skipped as duplicates, replaced).
+
+    replace: first drop the existing rows whose slot (suite, task, method, weights, condition,
+    metric, source) a new row fills, e.g. a reference suite re-added with more seeds in.
+    """
     path = Path(path)
     encoded = [encode_row(r) for r in rows]  # validate everything before touching the file
     with locked(path):
         existing = _read_raw(path)
+        kept = existing
+        if replace:
+            slots = {_slot(c) for c in encoded}
+            kept = [r for r in existing if _slot(r) not in slots or _identity(r) in {_identity(c) for c in encoded}]
+        replaced = len(existing) - len(kept)
+        existing = kept
         seen = {_identity(r) for r in existing}
         new = []
         for cells in encoded:
             if _identity(cells) not in seen:
                 seen.add(_identity(cells))
                 new.append(cells)
-        if new or not path.exists():
+        if new or replaced or not path.exists():
             _replace(path, "".join(csv_line(r) for r in [list(LEADERBOARD_COLUMNS), *existing, *new]))
-    return len(new), len(encoded) - len(new)
+    return len(new), len(encoded) - len(new), replaced
 
 
 def csv_line(cells: list[str]) -> str:

@@ -48,6 +48,21 @@ def test_official_add_writes_schema_rows_and_skips_duplicates(suite, tmp_path):
     assert "added 0 rows, skipped 18" in res.output and len(lb.read(board)) == 18
 
 
+def test_replace_supersedes_the_rows_of_the_same_slot_only(suite, tmp_path):
+    board = tmp_path / "lb.csv"
+    paper = paper_rows()[0]
+    lb.append(board, [paper])
+    assert _cli("add", suite, "--file", board).exit_code == 0
+    rows = lb.read(board)
+    newer = [{**r, "mean": r["mean"] + 1, "n_seeds": 4} for r in rows if r["source"] == "rrl-bench"]
+    assert lb.append(board, newer[:2]) == (2, 0, 0)  # without replace: both versions stay
+    assert len(lb.read(board)) == 1 + 18 + 2
+    assert lb.append(board, newer, replace=True) == (16, 2, 18)
+    after = lb.read(board)
+    assert len(after) == 1 + 18 and after[0]["source"] == "paper"
+    assert all(r["n_seeds"] == 4 for r in after if r["source"] == "rrl-bench")
+
+
 def _adder(path, worker, batches):
     for b in range(batches):
         lb.append(path, [{**paper_rows()[0], "suite": f"w{worker}", "task": f"t{b}", "mean": float(i)}
