@@ -14,6 +14,7 @@ _LAZY = {
     "report": ("rrl_bench.report.cli", "report", "write the HTML/Markdown/JSON report of a suite"),
     "compare": ("rrl_bench.report.cli", "compare", "CI regression gate against a baseline results.json"),
     "leaderboard": ("rrl_bench.report.cli", "leaderboard", "add to and show leaderboard.csv"),
+    "saliency": ("rrl_bench.saliency.cli", "cli", "Grad-CAM and guided-backprop maps under each condition"),
 }
 _BENCH = {
     "render": ("rrl_bench.bench_render", "command", "per-task step and render cost"),
