@@ -25,7 +25,7 @@ import time
 from rrl_bench import seeding
 
 CONDITIONS = ("clean", "light-position", "light-direction", "object-color", "random-object",
-              "random-object@hard", "all-visual", "sensor-noise", "sensor-dropout")
+              "random-object@hard", "all-visual", "camera-pose", "texture", "sensor-noise", "sensor-dropout")
 
 
 def _ms(samples) -> float:

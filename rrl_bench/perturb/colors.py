@@ -39,6 +39,7 @@ class ObjectColorParams(Params):
         "scale": Interval((0.8, 1.2), lo=0.0, doc="per-channel multiplier"),
         "offset": Interval((-0.52, 0.52), lo=-1.0, hi=1.0, doc="per-channel offset"),
     }
+    NEUTRAL = {"scale": (1.0, 1.0), "offset": (0.0, 0.0)}
     scale: tuple = FIELDS["scale"].default
     offset: tuple = FIELDS["offset"].default
 

@@ -11,6 +11,7 @@ from rrl_bench.perturb.kinds import KINDS
 from rrl_bench.perturb.params import Params
 from rrl_bench.perturb.presets import DEFAULT_SEVERITY, SEVERITIES, Preset, load_presets, resolve
 from rrl_bench.perturb.scene import Scene, add_rig
+from rrl_bench.perturb.textures import add_texture_bank
 
 
 class UnknownConditionError(ValueError):
@@ -21,14 +22,21 @@ class UnknownConditionError(ValueError):
 class Condition:
     """An evaluation condition: zero or more perturbation kinds with their parameters.
 
-    Every condition, `clean` included, makes the same spec edit (the distractor rig), so
-    the compiled model has one structure under all of them.
+    Every condition, `clean` included, makes the same spec edits (the distractor rig and
+    the texture bank), so the compiled model has one structure under all of them.
     """
 
     id: str
     description: str = "no perturbation"
     components: tuple[tuple[str, Params], ...] = ()  # (kind, parameters), applied in order
-    parts: tuple[tuple[str, str], ...] = ()  # (preset id, severity) this id was built from
+    parts: tuple[tuple[str, str], ...] = ()  # (preset id, severity or strength) this id was built from
+    stream: str = ""  # the name of its random streams; default: the id (strength levels share one)
+
+    @property
+    def seed_key(self) -> str:
+        """What episode draws are keyed on: the id, except that every strength of a sweep
+        (`light-position@0.25`, `@0.5`, ...) shares one key, so its levels see the same draws."""
+        return self.stream or self.id
 
     @property
     def visual(self) -> bool:
@@ -40,6 +48,7 @@ class Condition:
 
     def edit_spec(self, spec: mujoco.MjSpec, task) -> None:
         add_rig(spec)
+        add_texture_bank(spec)
 
     def attach(self, sim, task) -> "ActiveCondition":
         return ActiveCondition(self, sim, task)
@@ -129,17 +138,58 @@ def canonical_id(parts) -> str:
     return "+".join(pid if sev == DEFAULT_SEVERITY else f"{pid}@{sev}" for pid, sev in parts) or "clean"
 
 
+STRENGTH_KEY = "strength"  # stands for every strength in a sweep level's stream name
+
+
+def is_strength(level: str) -> bool:
+    return level not in SEVERITIES
+
+
+def strength_text(value: float) -> str:
+    """The canonical spelling of a strength in a condition id: 0.25, 1, 0."""
+    return f"{float(value):g}"
+
+
+def parse_strength(text: str, where: str) -> str:
+    """A strength in [0, 1], canonically spelled; UnknownConditionError otherwise."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise UnknownConditionError(f"unknown severity {text!r} in {where!r}; use {'|'.join(SEVERITIES)} "
+                                    "or a strength in [0, 1] (e.g. @0.25)") from None
+    if not 0.0 <= value <= 1.0:  # also nan
+        raise UnknownConditionError(f"strength {text!r} in {where!r} is outside [0, 1]")
+    return strength_text(value)
+
+
+def sweepable(presets: dict[str, Preset]) -> list[str]:
+    """Preset ids whose every kind has a continuous strength (Params.NEUTRAL)."""
+    return [pid for pid in presets if all(p.NEUTRAL for _, p, _ in resolve(pid, "hard", presets))]
+
+
 def build(parts, presets: dict[str, Preset]) -> Condition:
     components, descs, origin = [], [], {}
     for pid, sev in parts:
-        for kind, params, src in resolve(pid, sev, presets):
+        # strength s: the hard ranges pulled towards the kind's neutral values, n + s * (hard - n)
+        level = "hard" if is_strength(sev) else sev
+        for kind, params, src in resolve(pid, level, presets):
             if kind in origin:
                 raise UnknownConditionError(
                     f"condition {canonical_id(parts)!r} applies {kind} twice (from {origin[kind]} and {pid})")
+            if is_strength(sev):
+                if not params.NEUTRAL:
+                    raise UnknownConditionError(
+                        f"condition {pid!r} has no continuous strength ({kind} is not scalable); "
+                        f"use {'|'.join(SEVERITIES)}, or a strength with one of: {', '.join(sweepable(presets))}")
+                params = params.at_strength(float(sev))
             origin[kind] = pid
             components.append((kind, params))
-        descs.append(presets[pid].description + ("" if sev == DEFAULT_SEVERITY else f" [{sev}]"))
-    return Condition(canonical_id(parts), " + ".join(descs) or CLEAN.description, tuple(components), tuple(parts))
+        tag = f" [strength {sev} of hard]" if is_strength(sev) else f" [{sev}]"
+        descs.append(presets[pid].description + ("" if sev == DEFAULT_SEVERITY else tag))
+    stream = canonical_id([(pid, STRENGTH_KEY if is_strength(sev) else sev) for pid, sev in parts])
+    cid = canonical_id(parts)
+    return Condition(cid, " + ".join(descs) or CLEAN.description, tuple(components), tuple(parts),
+                     stream if stream != cid else "")
 
 
 def parse_id(condition_id: str, known) -> tuple[tuple[str, str], ...]:
@@ -153,7 +203,7 @@ def parse_id(condition_id: str, known) -> tuple[tuple[str, str], ...]:
         if name not in known:
             raise UnknownConditionError(f"unknown condition {name!r}{where}; available: {', '.join(known)}")
         if sev not in SEVERITIES:
-            raise UnknownConditionError(f"unknown severity {sev!r} in {raw.strip()!r}; use {'|'.join(SEVERITIES)}")
+            sev = parse_strength(sev, raw.strip())
         if name == "clean":
             continue
         if any(name == p for p, _ in parts):
@@ -165,7 +215,9 @@ def parse_id(condition_id: str, known) -> tuple[tuple[str, str], ...]:
 def get_condition(condition_id: str) -> Condition:
     """Condition for an id like `light-position`, `object-color@hard`, `all-visual+sensor-noise@easy`.
 
-    Severity: `@easy|@medium|@hard` after a name (default medium); `+` combines conditions.
+    Severity: `@easy|@medium|@hard` after a name (default medium), or a strength `@0.25` in
+    [0, 1]: 0 does nothing, 1 is the hard preset, between them every range bound moves
+    linearly from the kind's neutral value (Params.NEUTRAL); `+` combines conditions.
     Raises UnknownConditionError (one line) for an unknown name, severity or a bad combination,
     and PresetError if a preset file is malformed.
     """

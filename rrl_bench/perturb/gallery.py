@@ -13,7 +13,8 @@ import numpy as np
 
 from rrl_bench import seeding
 
-DEFAULT_CONDITIONS = ("clean", "light-position", "light-direction", "object-color", "random-object", "all-visual")
+DEFAULT_CONDITIONS = ("clean", "light-position", "light-direction", "object-color", "random-object", "all-visual",
+                      "camera-pose", "texture")
 LABEL_WIDTH = 170
 HEADER = 18
 GAP = 2

@@ -3,11 +3,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from rrl_bench.perturb.camera import CameraPose, CameraPoseParams
 from rrl_bench.perturb.colors import ObjectColor, ObjectColorParams
 from rrl_bench.perturb.lights import LightDirection, LightDirectionParams, LightPosition, LightPositionParams
 from rrl_bench.perturb.objects import RandomObject, RandomObjectParams
 from rrl_bench.perturb.params import Params
 from rrl_bench.perturb.sensors import SensorDropout, SensorDropoutParams, SensorNoise, SensorNoiseParams
+from rrl_bench.perturb.textures import Texture, TextureParams
 
 
 @dataclass(frozen=True)
@@ -23,6 +25,8 @@ KINDS: dict[str, Kind] = {k.name: k for k in [
     Kind("light_direction", LightDirectionParams, LightDirection, True),
     Kind("object_color", ObjectColorParams, ObjectColor, True),
     Kind("random_object", RandomObjectParams, RandomObject, True),
+    Kind("camera_pose", CameraPoseParams, CameraPose, True),
+    Kind("texture", TextureParams, Texture, True),
     Kind("sensor_noise", SensorNoiseParams, SensorNoise, False),
     Kind("sensor_dropout", SensorDropoutParams, SensorDropout, False),
 ]}

@@ -42,6 +42,7 @@ class LightPositionParams(Params):
         "low": Vec3((-1.0, -1.0, 2.0), "box corner, paper's Adroit frame (metres)"),
         "high": Vec3((0.5, 0.5, 5.0), "box corner, paper's Adroit frame (metres)"),
     }
+    NEUTRAL = {"low": (-1.0, -1.0, 4.0), "high": (-1.0, -1.0, 4.0)}  # the light where it is
     low: tuple = FIELDS["low"].default
     high: tuple = FIELDS["high"].default
 
@@ -57,6 +58,7 @@ class LightDirectionParams(Params):
         "low": Vec3((-0.25, -0.25, -1.0), "box corner of the unnormalised direction"),
         "high": Vec3((0.25, 0.25, -0.5), "box corner of the unnormalised direction"),
     }
+    NEUTRAL = {"low": (0.25, 0.25, -1.0), "high": (0.25, 0.25, -1.0)}  # (1, 1, -4) / 4: the light's own
     low: tuple = FIELDS["low"].default
     high: tuple = FIELDS["high"].default
 

@@ -107,6 +107,9 @@ class Params:
 
     KIND: ClassVar[str] = ""
     FIELDS: ClassVar[dict[str, Any]] = {}
+    # Field values at which the kind does nothing (strength 0 of a sweep). A kind without
+    # them has no continuous strength (random_object: a count; sensor_dropout: spans).
+    NEUTRAL: ClassVar[dict[str, Any]] = {}
 
     @classmethod
     def defaults(cls) -> "Params":
@@ -127,6 +130,19 @@ class Params:
 
     def check(self, where: str) -> None:
         """Cross-field checks (override)."""
+
+    def at_strength(self, strength: float) -> "Params":
+        """These parameters scaled towards NEUTRAL: every bound b becomes n + strength * (b - n)."""
+        if not self.NEUTRAL:
+            raise ValueError(f"{self.KIND} has no continuous strength")
+
+        def lerp(n, b):
+            if isinstance(b, tuple):
+                return tuple(float(x + strength * (y - x)) for x, y in zip(n, b))
+            return float(n + strength * (b - n))
+
+        return type(self)(**{f.name: lerp(self.NEUTRAL[f.name], getattr(self, f.name)) if f.name in self.NEUTRAL
+                             else getattr(self, f.name) for f in fields(self)})
 
     def as_dict(self) -> dict:
         return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v) for f in fields(self)}

@@ -11,7 +11,7 @@ cartpole's pole angles) gain the rig body's constant entries (2 per task).
 The rig adds no lights: the light conditions move the scene's own lights (lights.py).
 
 Scene: the runtime fields a visual condition may touch (lights, colour slots: geom,
-material and site rgba, rig geoms), with their compiled values, so every episode
+material and site rgba, geom materials, camera poses, rig geoms), with their compiled values, so every episode
 starts from the clean scene.
 """
 from __future__ import annotations
@@ -65,6 +65,8 @@ class Scene:
         self._geom_rgba0 = m.geom_rgba.copy()
         self._mat_rgba0 = m.mat_rgba.copy()
         self._mat_texid0 = self.model.mat_texid.copy()  # object-color unbinds textures it recolours
+        self._geom_matid0 = m.geom_matid.copy()  # texture swaps materials
+        self._cam0 = {f: getattr(m, f).copy() for f in _CAM_FIELDS}  # camera-pose moves cameras
         self._geometry = None
 
     # -- restore -------------------------------------------------------------------------
@@ -84,6 +86,9 @@ class Scene:
         m.mat_rgba[self._color_mats] = self._mat_rgba0[self._color_mats]
         m.mat_texid[self._color_mats] = self._mat_texid0[self._color_mats]
         m.site_rgba[self._color_sites] = self._site_rgba0[self._color_sites]
+        m.geom_matid[:] = self._geom_matid0
+        for f, v in self._cam0.items():
+            getattr(m, f)[:] = v
 
     def restore_slot(self, k: int) -> None:
         for f, v in self._slot0.items():
@@ -98,6 +103,7 @@ class Scene:
         return self._geometry
 
 
+_CAM_FIELDS = ("cam_pos", "cam_quat", "cam_pos0", "cam_poscom0", "cam_mat0")
 _SLOT_FIELDS = ("geom_type", "geom_size", "geom_pos", "geom_quat", "geom_rgba", "geom_group",
                 "geom_rbound", "geom_aabb", "geom_sameframe")
 

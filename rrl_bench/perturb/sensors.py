@@ -52,6 +52,7 @@ def joint_ranges(model, joints: np.ndarray) -> np.ndarray:
 class SensorNoiseParams(Params):
     KIND = "sensor_noise"
     FIELDS = {"std": Number(0.02, lo=0.0, hi=1.0, doc="noise std as a fraction of each joint's range")}
+    NEUTRAL = {"std": 0.0}
     std: float = FIELDS["std"].default
 
 

@@ -9,7 +9,7 @@ from rrl_bench.tasks import TASKS, make
 
 SIZE = 32
 SHADOW = 256
-VISUAL = ("light-position", "light-direction", "object-color", "random-object")
+VISUAL = ("light-position", "light-direction", "object-color", "random-object", "camera-pose", "texture")
 
 
 def build(task_id: str, condition: str = "clean", size: int = SIZE, **kw):

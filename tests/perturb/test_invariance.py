@@ -85,6 +85,6 @@ def test_every_condition_compiles_the_same_structure():
     for cid in ("clean", *VISUAL, "all-visual@hard", "sensor-noise"):
         env = build("adroit/door", cid, pixels=False)
         m = env.sim.model
-        sizes.add((m.nbody, m.ngeom, m.nlight, m.nmat, m.nsite, m.ncam, m.nq, m.nv))
+        sizes.add((m.nbody, m.ngeom, m.nlight, m.nmat, m.ntex, m.nsite, m.ncam, m.nq, m.nv))
         env.close()
     assert len(sizes) == 1
