@@ -90,9 +90,9 @@ class TaskEnv(gym.Env):
             seed = self._next_seed if self._next_seed is not None else int(self.np_random.integers(2**31 - 1))
         self._next_seed = seeding.episode_seed(seed, 1, "next-reset")
         self.sim.reset(int(seed))
-        self.episode_params = self.active_condition.on_reset(seeding.rng(seed, "condition", self.condition.id))
+        self.episode_params = self.active_condition.on_reset(seeding.rng(seed, "condition", self.condition.seed_key))
         mujoco.mj_forward(self.sim.model, self.sim.data)
-        self._sensor_rng = seeding.rng(seed, "sensor", self.condition.id)
+        self._sensor_rng = seeding.rng(seed, "sensor", self.condition.seed_key)
         self._t = 0
         info = {"success": False, "seed": int(seed), "condition": self.condition.id,
                 "condition_params": self.episode_params}
