@@ -149,7 +149,7 @@ def run(cfg: SaliencyConfig, progress=lambda msg: None) -> dict:
     targets = {"imagenet": classifier.describe()}
     if policy_run is not None:
         targets["policy"] = {"target": "L2 norm of the policy's mean action" if cfg.action == "norm"
-                             else f"mean action dimension {cfg.action}", **policy_run.describe()}
+                             else f"|mean action dimension {cfg.action}|", **policy_run.describe()}
     per_condition = {}
     for cond in conditions:
         progress(f"{cond}: rendering {len(seeds)} episodes x {len(cfg.steps)} frames")

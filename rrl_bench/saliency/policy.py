@@ -6,8 +6,10 @@ spec.json (task, method, seed, profile, encoder weights) and train/final.pt, who
 builds it (build_feature_encoder: the method's encoder, the run's weights and seed, input
 sized for the profile's frames), so the maps explain the network the policy was trained on.
 
-The target is a scalar per frame: the L2 norm of the mean action ("norm"), or one action
-dimension (an index). Proprioception and the features of the other cameras are held at
+The target is a scalar per frame: the L2 norm of the mean action ("norm"), or the magnitude
+|a_k| of one action dimension (an index). Magnitudes, because Grad-CAM keeps only positive
+evidence (its ReLU): for a signed a_k it would keep the evidence for a push towards +1 only,
+whichever way the policy acts; |a_k| keeps the evidence for the action the policy takes. Proprioception and the features of the other cameras are held at
 the frame's own values; only the attributed camera's image carries gradients.
 """
 from __future__ import annotations
@@ -86,7 +88,7 @@ class PolicyTarget(torch.nn.Module):
         mean = self.policy.mean(torch.cat(parts, dim=1))
         if self.action == "norm":
             return mean.norm(dim=1, keepdim=True)
-        return mean[:, int(self.action)][:, None]
+        return mean[:, int(self.action)].abs()[:, None]
 
 
 def load_run(run_dir: str | Path, device: str = "cpu") -> RunPolicy:
