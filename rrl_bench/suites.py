@@ -8,6 +8,12 @@
     seeds = [0]
     conditions = ["clean"]
     eval_episodes = 2                      # optional: overrides the profile's count
+    sweep = {factor = "object-color", levels = [0, 0.25, 0.5, 1]}   # optional; or [[sweep]] tables
+
+A sweep adds one condition per level, `factor@level` (a strength in [0, 1], see
+rrl_bench.perturb.get_condition), after `conditions`; every level is evaluated on the same
+episode seeds and its draws share one random stream, so level k differs from level j only
+in strength.
 
 Validation happens before any work and names the file, the field and what is allowed.
 """
@@ -26,11 +32,24 @@ from rrl_bench.tasks.registry import TASKS
 SUITES_DIR = shipped_dir("suites")
 ENV_VAR = "RRL_BENCH_SUITES"  # more folders of suite files, searched before the shipped ones
 _REQUIRED = ("name", "profile", "tasks", "methods", "seeds", "conditions")
-_OPTIONAL = ("description", "eval_episodes")
+_OPTIONAL = ("description", "eval_episodes", "sweep")
+_SWEEP_KEYS = ("factor", "levels")
 
 
 class SuiteError(ValueError):
     """A suite file that cannot be run; the message is one line naming file and field."""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    factor: str  # a preset id with a continuous strength, e.g. "light-position"
+    levels: tuple[float, ...]  # ascending strengths in [0, 1]
+
+    @property
+    def conditions(self) -> tuple[str, ...]:
+        from rrl_bench.perturb.condition import strength_text
+
+        return tuple(f"{self.factor}@{strength_text(s)}" for s in self.levels)
 
 
 @dataclass(frozen=True)
@@ -44,6 +63,7 @@ class Suite:
     conditions: tuple[str, ...]
     eval_episodes: int
     path: str
+    sweeps: tuple[Sweep, ...] = ()  # their levels are already in `conditions`
 
     @property
     def suite_id(self) -> str:
@@ -52,7 +72,9 @@ class Suite:
     def describe(self) -> dict:
         return {"id": self.name, "description": self.description, "profile": self.profile,
                 "tasks": list(self.tasks), "methods": list(self.methods), "seeds": list(self.seeds),
-                "conditions": list(self.conditions), "path": self.path}
+                "conditions": list(self.conditions), "path": self.path,
+                **({"sweeps": [{"factor": w.factor, "levels": list(w.levels)} for w in self.sweeps]}
+                   if self.sweeps else {})}
 
 
 def suite_path(name_or_path: str) -> Path:
@@ -131,7 +153,46 @@ def validate_suite(raw: dict, where: str, profile: str | None = None, check_avai
     description = raw.get("description", "")
     if not isinstance(description, str):
         fail("description", "must be a string")
-    return Suite(raw["name"], description, prof, tasks, methods, tuple(seeds), conditions, episodes, where)
+    sweeps = parse_sweeps(raw.get("sweep"), fail) if "sweep" in raw else ()
+    conditions = tuple(dict.fromkeys((*conditions, *(c for w in sweeps for c in w.conditions))))
+    return Suite(raw["name"], description, prof, tasks, methods, tuple(seeds), conditions, episodes, where,
+                 sweeps)
+
+
+def parse_sweeps(value, fail) -> tuple[Sweep, ...]:
+    """`sweep = {factor = ..., levels = [...]}` or a list of such tables; `fail(field, msg)` raises."""
+    from rrl_bench.perturb.condition import parse_strength, strength_text
+
+    tables = value if isinstance(value, list) else [value]
+    if not tables or not all(isinstance(t, dict) for t in tables):
+        fail("sweep", "expected a table {factor = \"object-color\", levels = [0, 0.5, 1]} or a list of them")
+    out, factors = [], set()
+    for t in tables:
+        unknown = [k for k in t if k not in _SWEEP_KEYS]
+        missing = [k for k in _SWEEP_KEYS if k not in t]
+        if unknown or missing:
+            what = f"unknown key {unknown[0]!r}" if unknown else f"missing key {missing[0]!r}"
+            fail("sweep", f"{what} (keys: {', '.join(_SWEEP_KEYS)})")
+        factor, levels = t["factor"], t["levels"]
+        if not isinstance(factor, str) or "@" in factor or "+" in factor or factor == "clean":
+            fail("sweep.factor", f"expected one condition id without a level, e.g. \"light-position\"; got {factor!r}")
+        if factor in factors:
+            fail("sweep.factor", f"{factor!r} is swept twice")
+        factors.add(factor)
+        if not (isinstance(levels, list) and len(levels) >= 2
+                and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in levels)):
+            fail("sweep.levels", f"expected a list of at least two numbers in [0, 1], got {levels!r}")
+        try:
+            get_condition(f"{factor}@{strength_text(max(levels))}")
+            texts = [parse_strength(str(x), f"{factor}@{x}") for x in levels]
+        except ValueError as exc:
+            fail("sweep", str(exc))
+        if len(set(texts)) != len(texts):
+            fail("sweep.levels", f"repeated level in {levels!r}")
+        if [float(x) for x in texts] != sorted(float(x) for x in texts):
+            fail("sweep.levels", f"levels must ascend, got {levels!r}")
+        out.append(Sweep(factor, tuple(float(x) for x in texts)))
+    return tuple(out)
 
 
 def shipped_suites() -> list[Suite]:

@@ -34,3 +34,27 @@ def test_collect_only_writes_results_from_the_store_and_trains_nothing(tmp_path,
     out = executor.run_suite(load_suite(str(wider)), tmp_path / "runs", progress=False, collect_only=True)
     runs = json.loads(out.read_text())["runs"]
     assert [r["status"] for r in runs] == ["done", "done", "new"] and json.loads(out.read_text())["runs_executed"] == 0
+
+
+def test_a_sweep_added_to_a_finished_run_evaluates_without_retraining(tmp_path):
+    import json
+
+    from rrl_bench import executor
+    from rrl_bench.suites import load_suite
+
+    suite_file = tmp_path / "s.toml"
+    suite_file.write_text('name = "s"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\nmethods = ["DAPG(State)"]\n'
+                          'seeds = [0]\nconditions = ["clean"]\neval_episodes = 2\n')
+    executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
+    (run_dir,) = (tmp_path / "runs" / "_store").iterdir()
+    kept = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in (run_dir / "train" / "final.pt", run_dir / "eval" / "clean.json")}
+    suite_file.write_text(suite_file.read_text() + 'sweep = {factor = "sensor-noise", levels = [0, 0.5, 1]}\n')
+    out = executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
+    for p, (mtime, data) in kept.items():  # training and the clean evaluation reused, untouched
+        assert p.stat().st_mtime_ns == mtime and p.read_bytes() == data, p.name
+    (run,) = json.loads(out.read_text())["runs"]
+    assert list(run["conditions"]) == ["clean", "sensor-noise@0", "sensor-noise@0.5", "sensor-noise@1"]
+    seeds = {c: [e["seed"] for e in r["episodes"]] for c, r in run["conditions"].items()}
+    assert len({tuple(s) for s in seeds.values()}) == 1  # every level on the same episode seeds
+    level0 = run["conditions"]["sensor-noise@0"]  # strength 0 does nothing
+    assert [e["return"] for e in level0["episodes"]] == [e["return"] for e in run["conditions"]["clean"]["episodes"]]

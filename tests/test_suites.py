@@ -70,3 +70,37 @@ def test_shipped_suites_parse_and_smoke_is_small():
     assert {"smoke", "adroit-distractors", "adroit", "mjrl", "dmc"} <= set(suites)
     assert suites["smoke"].profile == "smoke"
     assert set(suites["adroit-distractors"].tasks) == {"adroit/pen", "adroit/door", "adroit/hammer", "adroit/relocate"}
+
+
+SWEEP = GOOD + 'sweep = {factor = "object-color", levels = [0, 0.25, 0.5, 0.75, 1.0]}\n'
+
+
+def test_a_sweep_expands_to_one_condition_per_level(tmp_path):
+    suite = load_suite(str(_write(tmp_path, SWEEP)))
+    assert suite.conditions == ("clean", "object-color@0", "object-color@0.25", "object-color@0.5",
+                                "object-color@0.75", "object-color@1")
+    assert suite.sweeps[0].factor == "object-color" and suite.sweeps[0].levels == (0, 0.25, 0.5, 0.75, 1)
+    two = GOOD + '[[sweep]]\nfactor = "texture"\nlevels = [0, 1]\n[[sweep]]\nfactor = "camera-pose"\nlevels = [0, 0.5]\n'
+    assert load_suite(str(_write(tmp_path, two))).conditions[1:] == ("texture@0", "texture@1", "camera-pose@0",
+                                                                     "camera-pose@0.5")
+
+
+@pytest.mark.parametrize("sweep, expected", [
+    ('sweep = 3', "field 'sweep': expected a table"),
+    ('sweep = {factor = "object-color"}', "field 'sweep': missing key 'levels'"),
+    ('sweep = {factor = "object-color", levels = [0, 1], steps = 3}', "field 'sweep': unknown key 'steps'"),
+    ('sweep = {factor = "fog", levels = [0, 1]}', "unknown condition 'fog'"),
+    ('sweep = {factor = "random-object", levels = [0, 1]}', "'random-object' has no continuous strength"),
+    ('sweep = {factor = "object-color@hard", levels = [0, 1]}', "field 'sweep.factor': expected one condition id"),
+    ('sweep = {factor = "object-color", levels = [0, 1.5]}', "strength '1.5' in 'object-color@1.5' is outside [0, 1]"),
+    ('sweep = {factor = "object-color", levels = [0.5]}', "field 'sweep.levels': expected a list of at least two"),
+    ('sweep = {factor = "object-color", levels = [1, 0]}', "field 'sweep.levels': levels must ascend"),
+    ('sweep = {factor = "object-color", levels = [0, 0.5, 0.50]}', "field 'sweep.levels': repeated level"),
+    ('sweep = {factor = "object-color", levels = ["low", "high"]}', "field 'sweep.levels': expected a list"),
+])
+def test_malformed_sweeps_give_one_line_errors(tmp_path, sweep, expected):
+    path = _write(tmp_path, GOOD + sweep + "\n")
+    with pytest.raises(SuiteError) as err:
+        load_suite(str(path))
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith(str(path)) and expected in msg
