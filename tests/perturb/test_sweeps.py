@@ -1,0 +1,56 @@
+"""Strength levels (`id@0.25`): one random stream for every level, pixel change growing with strength."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rrl_bench.perturb import UnknownConditionError, get_condition
+
+from .conftest import Switch, build
+
+LEVELS = (0, 0.25, 0.5, 0.75, 1)
+FACTORS = ("light-position", "light-direction", "object-color", "camera-pose", "texture")
+SEEDS = (0, 1, 2)
+
+
+@pytest.mark.parametrize("task_id", ["adroit/door", "dmc/walker-walk"])
+def test_pixel_change_grows_with_strength_on_the_same_seeds(task_id):
+    env = build(task_id, size=32)
+    conds = Switch(env, [f"{f}@{s}" for f in FACTORS for s in LEVELS])
+    base = {s: conds.use("clean").reset(seed=s)[0]["pixels"].astype(np.int16) for s in SEEDS}
+    for f in FACTORS:
+        change = np.array([[np.abs(conds.use(f"{f}@{lv}").reset(seed=s)[0]["pixels"] - base[s]).mean() for s in SEEDS]
+                           for lv in LEVELS])  # (level, seed): mean |pixel - clean pixel|
+        again = np.array([np.abs(conds.use(f"{f}@0.5").reset(seed=s)[0]["pixels"] - base[s]).mean() for s in SEEDS])
+        assert np.array_equal(again, change[2]), f"{task_id} {f}: a level is not reproducible"
+        mean = change.mean(axis=1)
+        assert np.all(np.diff(mean) >= 0) and mean[-1] > mean[1] > mean[0], f"{task_id} {f}: {np.round(mean, 2)}"
+        assert np.all(np.diff(change, axis=0) >= 0), f"{task_id} {f}: not monotone per seed {np.round(change, 2)}"
+    env.close()
+
+
+def test_levels_share_their_draws():
+    """Strength s scales the hard draw towards the neutral light: q_s = n + s (q_1 - n), same seed."""
+    env = build("adroit/door", pixels=False)
+    conds = Switch(env, ["light-position@0.3", "light-position@1"])
+    n = np.array(dict(get_condition("light-position@0").components)["light_position"].low)
+    q = {lv: np.array(conds.use(f"light-position@{lv}").reset(seed=4)[1]["condition_params"]
+                      ["light_position"]["lights"][0]["sample"]) for lv in ("0.3", "1")}
+    assert np.allclose(q["0.3"], n + 0.3 * (q["1"] - n))
+    assert not np.allclose(q["1"], n)
+    env.close()
+
+
+def test_strength_ids():
+    c = get_condition("light-position@0.250")
+    assert c.id == "light-position@0.25" and c.seed_key == "light-position@strength"
+    assert get_condition("light-position@hard").seed_key == "light-position@hard"  # existing ids keep their draws
+    assert get_condition("object-color").seed_key == "object-color"
+    hard = dict(get_condition("camera-pose@hard").components)["camera_pose"]
+    assert dict(get_condition("camera-pose@1").components)["camera_pose"] == hard  # 1 = the hard ranges
+    assert dict(get_condition("camera-pose@0").components)["camera_pose"].shift == (0.0, 0.0)
+    for bad, fragment in [("light-position@2", "outside [0, 1]"), ("random-object@0.5", "no continuous strength"),
+                          ("light-position@-0.1", "outside [0, 1]"), ("light-position@x", "unknown severity 'x'")]:
+        with pytest.raises(UnknownConditionError, match=fragment.replace("[", r"\[").replace("]", r"\]")) as exc:
+            get_condition(bad)
+        assert "\n" not in str(exc.value)
