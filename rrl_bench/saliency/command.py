@@ -168,9 +168,9 @@ def run(cfg: SaliencyConfig, progress=lambda msg: None) -> dict:
             for i in range(len(x)):
                 png = Path(cond) / f"ep{seeds.index(fr.seeds[i])}_t{fr.steps[i]:03d}_{camera}.png"
                 mass = {name: _masses(cam[i], grads[i], masks[i]) for name, (cam, grads) in maps.items()}
-                panels = [(f"{name} {mass[name]['gradcam']['either'] or 0:.2f}", maps[name][0][i], maps[name][1][i])
-                          for name in maps]
-                panels[0] = (f"class {top[i]} ({names[top[i]][:14]})", *panels[0][1:])
+                labels = {"imagenet": f"class {top[i]} ({names[top[i]][:16]})", "policy": f"policy {cfg.action}"}
+                panels = [(labels[name], maps[name][0][i], maps[name][1][i], mass[name]["gradcam"]["either"],
+                           mass[name]["guided_backprop"]["either"]) for name in maps]
                 write_frame(out / png, shown[i], masks[i][2], panels,
                             f"{task.id} {cond} seed {fr.seeds[i]} t={fr.steps[i]} {camera}")
                 frames_out.append({"seed": fr.seeds[i], "step": fr.steps[i], "camera": camera, "png": str(png),

@@ -22,22 +22,26 @@ def guided_image(grads: np.ndarray) -> np.ndarray:
     return np.clip(0.5 + 0.1 * g, 0.0, 1.0)
 
 
-def write_frame(path: Path, image: np.ndarray, mask: np.ndarray, panels: list[tuple[str, np.ndarray, np.ndarray]],
-                title: str) -> None:
-    """image (h, w, 3) in [0, 1]; mask (h, w) soft object-or-robot mask; panels: (label, cam (h, w), gbp (3, h, w))."""
+def _mass(value) -> str:
+    return "mass -" if value is None else f"mass {value:.2f}"
+
+
+def write_frame(path: Path, image: np.ndarray, mask: np.ndarray, panels: list[tuple], title: str) -> None:
+    """image (h, w, 3) in [0, 1]; mask (h, w) soft object-or-robot mask;
+    panels: (label, cam (h, w), gbp (3, h, w), cam's object mass, gbp's object mass)."""
     cols = 2 + 2 * len(panels)
     fig, axes = plt.subplots(1, cols, figsize=(1.9 * cols, 2.2), dpi=100)
     axes[0].imshow(image)
     axes[0].set_title("input", fontsize=7)
     axes[1].imshow(image * (0.25 + 0.75 * mask[..., None]))
-    axes[1].set_title("object + robot", fontsize=7)
-    for k, (label, cam, gbp) in enumerate(panels):
+    axes[1].set_title(f"object + robot ({mask.mean():.0%})", fontsize=7)
+    for k, (label, cam, gbp, cam_mass, gbp_mass) in enumerate(panels):
         ax_cam, ax_gbp = axes[2 + 2 * k], axes[3 + 2 * k]
         ax_cam.imshow(image)
         ax_cam.imshow(_unit(cam), cmap="jet", alpha=0.5, vmin=0, vmax=1)
-        ax_cam.set_title(f"Grad-CAM\n{label}", fontsize=7)
+        ax_cam.set_title(f"Grad-CAM, {_mass(cam_mass)}\n{label}", fontsize=7)
         ax_gbp.imshow(guided_image(gbp))
-        ax_gbp.set_title(f"guided backprop\n{label}", fontsize=7)
+        ax_gbp.set_title(f"guided backprop, {_mass(gbp_mass)}\n{label}", fontsize=7)
     for ax in axes:
         ax.set_axis_off()
     fig.suptitle(title, fontsize=7)
