@@ -204,6 +204,7 @@ def run_suite(suite: Suite, store_root: str = "runs", workers: int = 1, encoder_
         "provenance": provenance(), "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "wall_seconds": time.time() - t0, "runs_executed": len(todo),
         "failures": failures, "runs": [collect(store, s, conditions) for s in specs],
+        **({"saliency": suite.saliency} if suite.saliency else {}),  # the report draws attention maps
     }
     out = store.suite_dir(suite.suite_id) / "results.json"
     atomic_write_json(out, results)

@@ -9,11 +9,13 @@
     conditions = ["clean"]
     eval_episodes = 2                      # optional: overrides the profile's count
     sweep = {factor = "object-color", levels = [0, 0.25, 0.5, 1]}   # optional; or [[sweep]] tables
+    saliency = true                        # optional; or [saliency] episodes = 2, steps = [0, 20]
 
 A sweep adds one condition per level, `factor@level` (a strength in [0, 1], see
 rrl_bench.perturb.get_condition), after `conditions`; every level is evaluated on the same
 episode seeds and its draws share one random stream, so level k differs from level j only
-in strength.
+in strength. `saliency` asks the report for attention maps of the suite's RRL runs
+(rrl_bench.report.saliency, docs/saliency.md).
 
 Validation happens before any work and names the file, the field and what is allowed.
 """
@@ -32,7 +34,7 @@ from rrl_bench.tasks.registry import TASKS
 SUITES_DIR = shipped_dir("suites")
 ENV_VAR = "RRL_BENCH_SUITES"  # more folders of suite files, searched before the shipped ones
 _REQUIRED = ("name", "profile", "tasks", "methods", "seeds", "conditions")
-_OPTIONAL = ("description", "eval_episodes", "sweep")
+_OPTIONAL = ("description", "eval_episodes", "sweep", "saliency")
 _SWEEP_KEYS = ("factor", "levels")
 
 
@@ -64,6 +66,7 @@ class Suite:
     eval_episodes: int
     path: str
     sweeps: tuple[Sweep, ...] = ()  # their levels are already in `conditions`
+    saliency: dict | None = None  # attention maps in the report: {"episodes": n, "steps": [...]} (docs/saliency.md)
 
     @property
     def suite_id(self) -> str:
@@ -74,7 +77,8 @@ class Suite:
                 "tasks": list(self.tasks), "methods": list(self.methods), "seeds": list(self.seeds),
                 "conditions": list(self.conditions), "path": self.path,
                 **({"sweeps": [{"factor": w.factor, "levels": list(w.levels)} for w in self.sweeps]}
-                   if self.sweeps else {})}
+                   if self.sweeps else {}),
+                **({"saliency": self.saliency} if self.saliency else {})}
 
 
 def suite_path(name_or_path: str) -> Path:
@@ -155,8 +159,33 @@ def validate_suite(raw: dict, where: str, profile: str | None = None, check_avai
         fail("description", "must be a string")
     sweeps = parse_sweeps(raw.get("sweep"), fail) if "sweep" in raw else ()
     conditions = tuple(dict.fromkeys((*conditions, *(c for w in sweeps for c in w.conditions))))
+    saliency = parse_saliency(raw["saliency"], fail) if "saliency" in raw else None
     return Suite(raw["name"], description, prof, tasks, methods, tuple(seeds), conditions, episodes, where,
-                 sweeps)
+                 sweeps, saliency)
+
+
+SALIENCY_DEFAULTS = {"episodes": 2, "steps": [0, 20]}
+
+
+def parse_saliency(value, fail) -> dict | None:
+    """`saliency = true` (defaults) or `[saliency]` with `episodes` (1-20) and `steps` (zero-action frames)."""
+    if value is False:
+        return None
+    if value is True:
+        return dict(SALIENCY_DEFAULTS)
+    if not isinstance(value, dict):
+        fail("saliency", "expected true, false or a table {episodes = 2, steps = [0, 20]}")
+    for key in value:
+        if key not in SALIENCY_DEFAULTS:
+            fail(f"saliency.{key}", f"unknown key (allowed: {', '.join(SALIENCY_DEFAULTS)})")
+    out = {**SALIENCY_DEFAULTS, **value}
+    if not isinstance(out["episodes"], int) or isinstance(out["episodes"], bool) or not 1 <= out["episodes"] <= 20:
+        fail("saliency.episodes", f"must be an integer in 1..20, got {out['episodes']!r}")
+    steps = out["steps"]
+    if (not isinstance(steps, list) or not steps or not all(isinstance(t, int) and not isinstance(t, bool) and t >= 0
+                                                             for t in steps) or steps != sorted(set(steps))):
+        fail("saliency.steps", f"must be a non-empty increasing list of non-negative integers, got {steps!r}")
+    return out
 
 
 def parse_sweeps(value, fail) -> tuple[Sweep, ...]:
