@@ -281,8 +281,46 @@ def headline(results: dict, store_root, agg: Aggregate) -> Figure | None:
                   _png(fig))
 
 
+# -- severity sweeps ----------------------------------------------------------------------------
+def sweeps(agg: Aggregate) -> Figure | None:
+    from rrl_bench.report.sweeps import sweep_rows
+
+    rows = sweep_rows(agg)
+    if not rows:
+        return None
+    panels: dict[tuple[str, str], list] = {}
+    for r in rows:
+        panels.setdefault((r.key.task, r.factor), []).append(r)
+    colours = _colours(r.key.method_label for r in rows)
+    fig, axes = _grid(len(panels))
+    for ax, (task, factor) in zip(axes, sorted(panels)):
+        for r in panels[task, factor]:
+            xs = [s for s, _ in r.points]
+            ys = [e.mean for _, e in r.points]
+            err = [[e.mean - e.ci_low for _, e in r.points], [e.ci_high - e.mean for _, e in r.points]]
+            c = colours[r.key.method_label]
+            ax.errorbar(xs, ys, yerr=err, color=c, marker="o", ms=3, capsize=2, lw=1.2,
+                        label=f"{r.key.method_label}: " + (f"half at {r.half_text()}" if r.half_strength is not None
+                                                           else "half not reached" if r.defined else "no half (ref <= 0)"))
+            if r.half_strength is not None:
+                ax.axvline(r.half_strength, color=c, ls=":", lw=1)
+        ax.set_title(f"{task}: {factor}", fontsize=9)
+        ax.set_xlabel("strength (0: reference, 1: hard)")
+        ax.set_ylabel(_y_label(panels[task, factor][0].metric))
+        if panels[task, factor][0].metric == "success":
+            ax.set_ylim(-3, 103)
+        ax.set_xlim(-0.03, 1.03)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, frameon=False)
+    fig.tight_layout()
+    return Figure("sweeps", "Severity sweeps",
+                  "Score against the strength of one factor, mean over seeds with its 95% bootstrap interval, the "
+                  "same evaluation episodes at every level; dotted: where a method falls to half its reference "
+                  "score (linear between levels).", _png(fig))
+
+
 def all_figures(results: dict, store_root, agg: Aggregate, costs: list[RunCost]) -> list[Figure]:
     made = [learning_curves(results, store_root), condition_scores(agg),
             robustness(agg) if any(r.condition != CLEAN for r in agg.robustness) else None,
-            iqm(agg), compute_cost(costs)]
+            sweeps(agg), iqm(agg), compute_cost(costs)]
     return [f for f in made if f is not None]

@@ -8,6 +8,7 @@ from __future__ import annotations
 from rrl_bench.report.aggregate import Aggregate, aggregate
 from rrl_bench.report.claims import check_claims
 from rrl_bench.report.cost import RunCost, suite_costs
+from rrl_bench.report.sweeps import sweep_rows
 
 KIND = "rrl-bench-summary"
 SCHEMA = 1
@@ -50,6 +51,7 @@ def build(results: dict, store_root, reps: int = 2000) -> tuple[dict, Aggregate,
         "scores": [r.to_dict() for r in agg.scores],
         "robustness": [r.to_dict() for r in agg.robustness],
         "iqm": [r.to_dict() for r in agg.iqm],
+        "sweeps": [r.to_dict() for r in sweep_rows(agg)],
         "cost": [c.to_dict() for c in costs],
         "excluded": list(agg.excluded), "failures": dict(results.get("failures") or {}),
         "sources": list(results.get("sources") or []),

@@ -66,6 +66,21 @@ def iqm_table(summary: dict) -> Table:
                                                "resampled"), rows)
 
 
+def sweep_table(summary: dict) -> Table:
+    strengths = sorted({p["strength"] for r in summary["sweeps"] for p in r["points"]})
+    rows = []
+    for r in summary["sweeps"]:
+        at = {p["strength"]: p for p in r["points"]}
+        rows.append((r["task"], method_label(r), r["factor"], r["reference"], r["half_score"],
+                     *(interval(at[s]) if s in at else "-" for s in strengths)))
+    return Table("sweeps", "Severity sweeps",
+                 "Score at each strength (0: the reference, the factor at strength 0 or else clean; 1: the "
+                 "factor's hard ranges), mean over seeds [95% bootstrap interval], the same evaluation episodes at "
+                 "every level. 'half at' is the strength where the score, linear between levels, first falls to "
+                 "half the reference score.", ("task", "method", "factor", "reference", "half at",
+                                               *(f"@{s:g}" for s in strengths)), tuple(rows))
+
+
 def _sci(x) -> str:
     return "-" if not x else f"{x:.3g}"
 
@@ -163,6 +178,8 @@ def all_tables(summary: dict) -> list[Table]:
     tables.append(scores_table(summary))
     if summary["robustness"]:
         tables.append(robustness_table(summary))
+    if summary.get("sweeps"):
+        tables.append(sweep_table(summary))
     if summary["iqm"]:
         tables.append(iqm_table(summary))
     tables.append(cost_table(summary))
