@@ -50,10 +50,16 @@ def write_report(suite_dir, out_dir=None, gallery: bool = True, reps: int = 2000
         (out / rel).write_bytes(f.png)
         files.append((f.title, rel))
     files += [(g.title, f"gallery/{g.id.removeprefix('gallery-')}.png") for g in shots]
+    from rrl_bench.report.saliency import saliency_section
+
+    sal_tables, sal_figures, sal_notes = saliency_section(results, store_root, out)  # only if the suite asks
+    notes += sal_notes
+    made += [f for _, f in sal_figures]
+    files += [(f.title, path) for path, f in sal_figures]
     atomic_write_json(out / "results.json", summary)
-    atomic_write_text(out / "report.md", markdown.render(summary, files, notes))
+    atomic_write_text(out / "report.md", markdown.render(summary, files, notes, sal_tables))
     index = out / "index.html"
-    atomic_write_text(index, html.render(summary, ([top] if top else []) + made, shots, notes))
+    atomic_write_text(index, html.render(summary, ([top] if top else []) + made, shots, notes, sal_tables))
     for name_ in ("results.json", "report.md", "index.html"):
         (out / name_).chmod(0o644)  # atomic writes create 0600 temp files; a report is meant to be shared
     return index

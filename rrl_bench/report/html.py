@@ -34,7 +34,7 @@ def _img(fig_id: str, title: str, caption: str, png: bytes) -> str:
             f"<figcaption>{escape(caption)}</figcaption></figure>")
 
 
-def render(summary: dict, figures: list[Figure], gallery: list[Figure], notes: list[str]) -> str:
+def render(summary: dict, figures: list[Figure], gallery: list[Figure], notes: list[str], extra_tables=()) -> str:
     title = f"rrl-bench report: {summary['suite']} ({summary['profile']})"
     if summary["official"]:
         banner = '<div class="banner official">Official profile and weights.</div>'
@@ -46,7 +46,7 @@ def render(summary: dict, figures: list[Figure], gallery: list[Figure], notes: l
     parts = [f"<!doctype html><html lang=en><head><meta charset=utf-8><title>{escape(title)}</title>"
              f"<style>{_CSS}</style></head><body><h1>{escape(title)}</h1>", banner,
              f'<h2 id="provenance">Provenance</h2><dl>{prov}</dl>']
-    parts += [_table(t) for t in all_tables(summary)]
+    parts += [_table(t) for t in (*all_tables(summary), *extra_tables)]
     parts.append('<h2 id="figures">Figures</h2>')
     parts += [_img(f.id, f.title, f.caption, f.png) for f in figures]
     if gallery:

@@ -18,13 +18,13 @@ def _section(t: Table) -> str:
     return f"## {t.title}\n\n{t.note}\n\n{md_table(t.header, t.rows)}\n"
 
 
-def render(summary: dict, figure_files: list[tuple[str, str]], notes: list[str]) -> str:
-    """`figure_files`: (title, relative path of its PNG)."""
+def render(summary: dict, figure_files: list[tuple[str, str]], notes: list[str], extra_tables=()) -> str:
+    """`figure_files`: (title, relative path of its PNG); `extra_tables`: sections after the standard ones."""
     out = [f"# rrl-bench report: {summary['suite']} ({summary['profile']})\n"]
     if not summary["official"]:
         out.append("> **UNOFFICIAL**: these numbers are not results (" + "; ".join(summary["unofficial_reasons"]) + ").\n")
     out.append("## Provenance\n\n" + "\n".join(f"- **{k}**: {md_cell(v)}" for k, v in provenance_rows(summary)) + "\n")
-    out += [_section(t) for t in all_tables(summary)]
+    out += [_section(t) for t in (*all_tables(summary), *extra_tables)]
     if figure_files:
         out.append("## Figures\n\n" + "\n".join(f"![{title}]({path})" for title, path in figure_files) + "\n")
     if notes:
