@@ -28,9 +28,10 @@ when the upper end of its clean-success interval is below STRUGGLE (20%).
       seconds: d = FERM - RRL training seconds per env step without simulate and render
       (cost.py's learning seconds, the paper's compute), paired by seed; holds if lo > 0,
       does not hold if hi < 0, cannot tell otherwise.
-      FLOPs: encoder forward FLOPs per env step (per frame x cameras; a count, no interval):
-      holds if FERM's > RRL's, does not hold if lower, cannot tell if equal; not measured
-      when a run did not record its encoder's FLOPs.
+      FLOPs: training FLOPs per env step (a count, no interval; RRL: the frozen encoder's
+      forward per frame x cameras; FERM: every SAC and CURL update plus acting, counted by
+      the trainer): holds if FERM's > RRL's, does not hold if lower, cannot tell if equal;
+      not measured when a run recorded no FLOPs.
   Overall, per claim, over its measured rows: holds if every row holds; does not hold if any
   row does not hold; cannot tell otherwise; not measured when no row was (methods missing).
 """
@@ -270,11 +271,12 @@ def _cost(scope, rrl: _Group, ferm: _Group, costs: list[RunCost], reps) -> list[
     fr, ff = fl[_label(rrl)], fl[_label(ferm)]
     if fr is None or ff is None:
         missing = [lab for lab, v in fl.items() if v is None]
-        verdict, note = UNMEASURED, f"{' and '.join(missing)}: no encoder FLOPs recorded in the run's provenance"
+        verdict, note = UNMEASURED, f"{' and '.join(missing)}: no training FLOPs recorded in the run's provenance"
     else:
         verdict = HOLDS if ff > fr else FAILS if ff < fr else UNCLEAR
         note = f"FERM/RRL {ff / fr:.3g}x" if fr else ""
-    rows.append(ClaimRow("e", scope, "", "encoder forward FLOPs per env step (per frame x cameras)",
+    rows.append(ClaimRow("e", scope, "", "training FLOPs per env step (RRL: encoder forward per frame x cameras; "
+                         "FERM: SAC and CURL updates + acting)",
                          ((_label(ferm), ff), (_label(rrl), fr)), verdict, note, " FLOPs", "FLOPs"))
     return rows
 

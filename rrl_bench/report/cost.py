@@ -103,11 +103,14 @@ def run_cost(run: dict, store_root, suite_device: str) -> RunCost:
     flops = prov.get("flops_per_image")
     cams = _cameras(run["task"]) if _needs_pixels(run["method"]) else 0
     frames = steps * cams
+    # DAPG family: the frozen encoder's forward per frame (its policy and NPG steps are
+    # <2% of it); SAC family: what the trainer counted (updates and acting, see training_flops)
+    total_flops = float(flops) * frames if flops else (prov.get("flops") or {}).get("total")
     device = f"{prov['device']} on {suite_device}" if prov.get("device") else suite_device
     key = group_key(run)
     return RunCost(run["run_id"], key.task, key.method, key.encoder, key.weights, key.profile, int(run["seed"]),
                    device, steps, total, phases, eval_s, cams, float(flops) if flops else None, frames,
-                   float(flops) * frames if flops else None)
+                   float(total_flops) if total_flops else None)
 
 
 def suite_costs(results: dict, store_root) -> list[RunCost]:

@@ -9,11 +9,15 @@ What differs from SB3's SAC.train, and why:
 - FERM's contrastive warm-up runs once, on the buffer as it is when updates begin
   (demos + the random initial steps), before the first SAC update;
 - `update_every` env steps between update rounds (smaller budgets);
-- seconds spent in updates are counted for the learning curve.
+- seconds spent in updates are counted for the learning curve, and FLOPs
+  (torch.utils.flop_counter: convolutions and matmuls, forward and backward) are
+  counted on the real update code: the whole CURL warm-up, and the first update round
+  of each kind (with and without the actor step), which every later round repeats.
 Rollouts, the replay interface, entropy target (-|A|), save and load are SB3's.
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import time
 
@@ -23,6 +27,7 @@ import torch.nn.functional as F
 from stable_baselines3 import SAC
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import polyak_update
+from torch.utils.flop_counter import FlopCounterMode
 
 from rrl_bench.algos.sac.encoder import contrastive_warmup, soft_update
 
@@ -39,6 +44,8 @@ class RadSAC(SAC):
         self.update_every = int(update_every)
         self.contrastive_losses: list[float] = []
         self.update_seconds = 0.0
+        # FLOPs: of the CURL warm-up, and of one update round with the actor step (key True) and one without
+        self.flops: dict = {"contrastive": None, "round_with_actor": None, "round_critic_only": None}
         super().__init__(*args, **kwargs)
         # Our callback writes the learning curve; SB3's default logger would make a /tmp/SB3-<date> folder per run.
         self.set_logger(Logger(None, []))
@@ -70,9 +77,11 @@ class RadSAC(SAC):
         if steps <= 0 or encoder is None:
             return
         key_encoder = self.critic_target.features_extractor.encoder
-        self.contrastive_losses += contrastive_warmup(
-            encoder, key_encoder, self.replay_buffer.sample_pairs, steps, self.batch_size,
-            lr=self.learning_rate if isinstance(self.learning_rate, float) else 1e-3, key_tau=self.encoder_tau)
+        with FlopCounterMode(display=False) as counter:
+            self.contrastive_losses += contrastive_warmup(
+                encoder, key_encoder, self.replay_buffer.sample_pairs, steps, self.batch_size,
+                lr=self.learning_rate if isinstance(self.learning_rate, float) else 1e-3, key_tau=self.encoder_tau)
+        self.flops["contrastive"] = (self.flops["contrastive"] or 0) + counter.get_total_flops()
         self.contrastive_done = self.contrastive_steps
 
     # -- SAC updates -----------------------------------------------------------------------
@@ -86,52 +95,71 @@ class RadSAC(SAC):
         self._update_learning_rate(optimizers)
         critic_losses, actor_losses, ent_coefs = [], [], []
         for _ in range(gradient_steps):
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            ent_coef = torch.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
-            with torch.no_grad():
-                next_actions, next_log_prob = self.actor.action_log_prob(data.next_observations)
-                next_q = _min(self.critic_target(data.next_observations, next_actions))
-                next_q = next_q - ent_coef * next_log_prob.reshape(-1, 1)
-                target_q = data.rewards + (1 - data.dones) * self.gamma * next_q
-            current_q = self.critic(data.observations, data.actions)
-            critic_loss = 0.5 * sum(F.mse_loss(q, target_q) for q in current_q)
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            self.critic.optimizer.step()
-            critic_losses.append(critic_loss.item())
-
-            step = self._n_updates
-            if step % self.actor_update_freq == 0:
-                # One gradient-free conv pass serves the actor's head and the critic's Q heads
-                # (RAD detaches the encoder for both in the actor loss).
-                f_q, f_pi = self.policy.actor_update_features(data.observations)
-                actions_pi, log_prob = self.actor.action_dist.log_prob_from_params(*self.actor.dist_params(f_pi))
-                log_prob = log_prob.reshape(-1, 1)
-                q_in = torch.cat([f_q, actions_pi], dim=1)
-                q_pi = _min([q(q_in) for q in self.critic.q_networks])
-                actor_loss = (ent_coef * log_prob - q_pi).mean()
-                self.actor.optimizer.zero_grad()
-                actor_loss.backward()
-                self.actor.optimizer.step()
-                actor_losses.append(actor_loss.item())
-                if self.ent_coef_optimizer is not None:
-                    ent_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
-                    self.ent_coef_optimizer.zero_grad()
-                    ent_loss.backward()
-                    self.ent_coef_optimizer.step()
-            if step % self.target_update_freq == 0:
-                polyak_update(*self._head_pairs, self.tau)
-                if self._encoder_pairs[0]:
-                    soft_update(self.critic.features_extractor, self.critic_target.features_extractor,
-                                self.encoder_tau)
-            ent_coefs.append(float(ent_coef.item()))
-            self._n_updates += 1
+            key = "round_with_actor" if self._n_updates % self.actor_update_freq == 0 else "round_critic_only"
+            counting = self.flops.get(key) is None
+            with FlopCounterMode(display=False) if counting else contextlib.nullcontext() as counter:
+                self._update(batch_size, critic_losses, actor_losses, ent_coefs)
+            if counting:
+                self.flops[key] = counter.get_total_flops()
         self.update_seconds += time.perf_counter() - t0
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
         self.logger.record("train/ent_coef", float(np.mean(ent_coefs)))
         if actor_losses:
             self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
+
+    def update_flops(self) -> float | None:
+        """FLOPs of all updates so far (CURL warm-up included), from the counted rounds."""
+        with_actor, critic_only = self.flops.get("round_with_actor"), self.flops.get("round_critic_only")
+        n_actor = -(-self._n_updates // self.actor_update_freq)  # rounds at multiples of actor_update_freq
+        n_critic = self._n_updates - n_actor
+        if (self._n_updates and (with_actor is None or (n_critic and critic_only is None))) or (
+                self.contrastive_done and self.flops.get("contrastive") is None):
+            return None  # a run resumed from a checkpoint taken before the counts existed
+        return float((self.flops.get("contrastive") or 0) + n_actor * (with_actor or 0) + n_critic * (critic_only or 0))
+
+    def _update(self, batch_size: int, critic_losses: list, actor_losses: list, ent_coefs: list) -> None:
+        """One gradient step: the critic; the actor and temperature every actor_update_freq; targets."""
+        data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+        ent_coef = torch.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
+        with torch.no_grad():
+            next_actions, next_log_prob = self.actor.action_log_prob(data.next_observations)
+            next_q = _min(self.critic_target(data.next_observations, next_actions))
+            next_q = next_q - ent_coef * next_log_prob.reshape(-1, 1)
+            target_q = data.rewards + (1 - data.dones) * self.gamma * next_q
+        current_q = self.critic(data.observations, data.actions)
+        critic_loss = 0.5 * sum(F.mse_loss(q, target_q) for q in current_q)
+        self.critic.optimizer.zero_grad()
+        critic_loss.backward()
+        self.critic.optimizer.step()
+        critic_losses.append(critic_loss.item())
+
+        step = self._n_updates
+        if step % self.actor_update_freq == 0:
+            # One gradient-free conv pass serves the actor's head and the critic's Q heads
+            # (RAD detaches the encoder for both in the actor loss).
+            f_q, f_pi = self.policy.actor_update_features(data.observations)
+            actions_pi, log_prob = self.actor.action_dist.log_prob_from_params(*self.actor.dist_params(f_pi))
+            log_prob = log_prob.reshape(-1, 1)
+            q_in = torch.cat([f_q, actions_pi], dim=1)
+            q_pi = _min([q(q_in) for q in self.critic.q_networks])
+            actor_loss = (ent_coef * log_prob - q_pi).mean()
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward()
+            self.actor.optimizer.step()
+            actor_losses.append(actor_loss.item())
+            if self.ent_coef_optimizer is not None:
+                ent_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
+                self.ent_coef_optimizer.zero_grad()
+                ent_loss.backward()
+                self.ent_coef_optimizer.step()
+        if step % self.target_update_freq == 0:
+            polyak_update(*self._head_pairs, self.tau)
+            if self._encoder_pairs[0]:
+                soft_update(self.critic.features_extractor, self.critic_target.features_extractor,
+                            self.encoder_tau)
+        ent_coefs.append(float(ent_coef.item()))
+        self._n_updates += 1
 
 
 def _min(qs) -> torch.Tensor:

@@ -329,13 +329,36 @@ def _train(ctx: RunContext, variant: str, cfg: SacConfig) -> SacAgent:
         summary = {"env_steps": int(model.num_timesteps), "updates": int(model._n_updates),
                    "replay_buffer_bytes": model.replay_buffer.nbytes(), "demos": state["demos"],
                    "contrastive_steps": model.contrastive_done,
-                   "contrastive_loss_first_last": _first_last(model.contrastive_losses)}
+                   "contrastive_loss_first_last": _first_last(model.contrastive_losses),
+                   "flops": training_flops(model, view, cfg)}
         final_state = {**state, "summary": summary}
         ckpt.save("final", int(model.num_timesteps), model, final_state, encoder=model.policy.encoder)
     finally:
         vec_env.close()
     prov = {**_encoder_provenance(variant, encoder, model, rad_source), **base_prov, **summary}
     return SacAgent(model.policy, make_view(ctx, cfg, raw, encoder), prov)
+
+
+def training_flops(model: RadSAC, view: ObservationView, cfg: SacConfig) -> dict:
+    """FLOPs the run spent learning (torch's FlopCounterMode: convolutions and matmuls): every
+    update (CURL warm-up included, counted on the real update code), plus one policy forward
+    per env step after the random warm-up steps, counted on one observation. Frozen-encoder
+    features (SAC+RRL) are counted as their encoder's forward per frame and camera."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    steps = int(model.num_timesteps)
+    obs = {k: np.zeros(sp.shape, sp.dtype) for k, sp in view.space.spaces.items()}
+    with torch.no_grad(), FlopCounterMode(display=False) as counter:
+        model.policy.predict(obs, deterministic=True)
+    act = counter.get_total_flops()
+    if view.stack_key == "features":
+        act += (view.encoder.flops_per_image or 0) * (view.item_shape[0] // view.encoder.feature_dim)
+    updates = model.update_flops()
+    acting_steps = max(0, steps - cfg.learning_starts)
+    total = None if updates is None else updates + act * acting_steps
+    return {"updates": updates, "contrastive": model.flops.get("contrastive"), "act_per_step": act,
+            "acting_steps": acting_steps, "total": total,
+            "per_env_step": None if total is None or not steps else total / steps}
 
 
 def _prefill(ctx: RunContext, cfg: SacConfig, view: ObservationView, buffer, horizon: int, seconds: dict) -> dict:

@@ -87,6 +87,10 @@ def test_method_trains_writes_curve_and_evaluates(tmp_path, cartpole_store, task
     if method == "SAC+RRL":
         assert prov["encoder"] == "resnet34" and prov["weights"] == "random" and len(prov["sha256"]) == 64
         assert prov["frame_stack"] == 3
+    flops = prov["flops"]  # counted on the real update code: every update costs, FERM's CURL warm-up too
+    assert flops["act_per_step"] > 0 and flops["updates"] > 0 and flops["total"] > flops["updates"]
+    assert flops["per_env_step"] == pytest.approx(flops["total"] / prov["env_steps"])
+    assert (flops["contrastive"] or 0) > 0 if method == "FERM" else flops["contrastive"] is None
     if method == "FERM":
         assert prov["contrastive_steps"] == 10
         if task == "adroit/door":  # demos pre-filled (DMC has no expert)
