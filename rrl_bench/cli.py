@@ -131,6 +131,8 @@ def list_(what, as_json):
     width = max((len(i["id"]) for i in items), default=0)
     for item in items:
         click.echo(f"{item['id']:<{width}}  {item['description']}")
+        for line in item.get("details", ()):  # e.g. a condition's ranges per severity
+            click.echo(f"{'':<{width}}    {line}")
 
 
 @main.group(cls=LazyGroup, lazy=_BENCH)

@@ -54,7 +54,7 @@ class Condition:
         return ActiveCondition(self, sim, task)
 
     def describe(self) -> dict:
-        return {
+        out = {
             "id": self.id,
             "description": self.description,
             "kinds": [k for k, _ in self.components],
@@ -63,6 +63,25 @@ class Condition:
             "sensor": self.sensor,
             "params": {k: p.as_dict() for k, p in self.components},
         }
+        if len(self.parts) == 1 and self.parts[0][1] == DEFAULT_SEVERITY:  # a preset: its ranges per severity
+            pid = self.parts[0][0]
+            levels = {sev: get_condition(f"{pid}@{sev}").components for sev in SEVERITIES}
+            out["ranges"] = {sev: {k: p.as_dict() for k, p in comps} for sev, comps in levels.items()}
+            out["strength"] = all(p.NEUTRAL for _, p in levels["hard"])
+            out["details"] = [f"{sev}: " + "; ".join(_show(k, p) for k, p in comps) for sev, comps in levels.items()]
+            out["details"].append("strength @0..1: every bound moved from the neutral value (0) to the hard one (1)" if out["strength"]
+                                  else "no continuous strength (severities only)")
+        return out
+
+
+def _show(kind: str, params: Params) -> str:
+    def num(v):
+        return f"{v:g}" if isinstance(v, float) else str(v)
+
+    def val(v):
+        return "[" + ", ".join(num(x) for x in v) + "]" if isinstance(v, (list, tuple)) else num(v)
+
+    return f"{kind} " + " ".join(f"{k}={val(v)}" for k, v in params.as_dict().items())
 
 
 class ActiveCondition:
