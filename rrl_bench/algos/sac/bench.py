@@ -19,6 +19,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv
+from torch.utils.flop_counter import FlopCounterMode
 
 from rrl_bench.agent import RunContext
 from rrl_bench.algos.sac import trainer as sac
@@ -86,12 +87,19 @@ def throughput(task: str, method: str, profile: str, steps: int, updates: int, r
                 model.train(gradient_steps=1, batch_size=cfg.batch_size)
             update_times.append((time.perf_counter() - t0) / updates)
         row["update_steps_per_s"] = round(1.0 / float(np.median(update_times)), 2)
+        f = model.flops  # counted by RadSAC on its first round of each kind
+        if f["round_with_actor"] is not None and f["round_critic_only"] is not None:
+            k = cfg.actor_update_freq
+            row["gflops_per_update"] = round((f["round_with_actor"] + (k - 1) * f["round_critic_only"]) / k / 1e9, 3)
         if variant == "ferm":
             pairs, n = buffer.sample_pairs, max(2, updates // 2)
             enc, key = model.policy.encoder, model.critic_target.features_extractor.encoder
             t0 = time.perf_counter()
             contrastive_warmup(enc, key, pairs, n, cfg.batch_size)
             row["curl_steps_per_s"] = round(n / (time.perf_counter() - t0), 2)
+            with FlopCounterMode(display=False) as counter:
+                contrastive_warmup(enc, key, pairs, 1, cfg.batch_size)
+            row["gflops_per_curl_step"] = round(counter.get_total_flops() / 1e9, 3)
         vec.close()
     return row
 
@@ -116,7 +124,7 @@ def command(tasks, methods, profiles, steps, updates, repeats, encoder_weights, 
         click.echo(json.dumps({"machine": info, "results": rows}, indent=2))
         return
     cols = ["task", "method", "profile", "frame", "batch", "env_steps_per_s", "update_steps_per_s",
-            "curl_steps_per_s", "render_ms_per_step", "encode_ms_per_step", "policy_ms_per_step"]
+            "gflops_per_update", "curl_steps_per_s", "gflops_per_curl_step", "render_ms_per_step", "encode_ms_per_step", "policy_ms_per_step"]
     click.echo(" | ".join(cols))
     for r in rows:
         click.echo(" | ".join(str(r.get(c, "")) for c in cols))
