@@ -96,7 +96,9 @@ def saliency_section(results: dict, store_root, out: Path,
             f"{request['episodes']} evaluation-seed episodes x zero-action frames at steps "
             f"{', '.join(map(str, request['steps']))}; 'area' is those pixels' share of the frame (a uniform map's "
             "value). Targets: the encoder's ImageNet top-1 class, and the trained policy's mean-action norm. "
-            "Per-frame PNGs and saliency.json (weights provenance) in the linked folders.")
+            "'-': the map was zero in every frame (no positive Grad-CAM evidence, or no gradient at all, e.g. a "
+            "policy whose tanh units saturate). Per-frame PNGs and saliency.json (weights provenance) in the linked "
+            "folders.")
     table = Table("saliency", "Attention maps: saliency on object and robot pixels", note,
                   ("task", "run", "target", "map", "area", *conds, "PNGs"), tuple(rows))
     return [table], _figures(done, out), notes
