@@ -23,6 +23,8 @@ def test_pixel_change_grows_with_strength_on_the_same_seeds(task_id):
                            for lv in LEVELS])  # (level, seed): mean |pixel - clean pixel|
         again = np.array([np.abs(conds.use(f"{f}@0.5").reset(seed=s)[0]["pixels"] - base[s]).mean() for s in SEEDS])
         assert np.array_equal(again, change[2]), f"{task_id} {f}: a level is not reproducible"
+        if not (f == "object-color" and task_id == "adroit/door"):  # door's textured wood: docs/conditions.md
+            assert change[0].max() == 0, f"{task_id} {f}: strength 0 is not clean"
         mean = change.mean(axis=1)
         assert np.all(np.diff(mean) >= 0) and mean[-1] > mean[1] > mean[0], f"{task_id} {f}: {np.round(mean, 2)}"
         assert np.all(np.diff(change, axis=0) >= 0), f"{task_id} {f}: not monotone per seed {np.round(change, 2)}"
