@@ -135,6 +135,59 @@ def _setup(cfg: SaliencyConfig):
     return run.encoder, run.spec.encoder_weights, run.image_size, run.shadow_size, run
 
 
+@dataclass
+class _Explainer:
+    """What one command explains: the encoder, its ImageNet-class model, Grad-CAM's layer, the run's policy."""
+
+    encoder: object
+    classifier: object
+    layer: torch.nn.Module
+    run: object | None
+    action: str
+
+    def maps(self, pixels: np.ndarray, feats, proprio: np.ndarray, camera: int):
+        """(network input, top-1 classes, {target: (Grad-CAM maps, guided gradients)}) for one camera's frames."""
+        x = _input(self.encoder, pixels)
+        top = self.classifier.top1(x)
+        maps = {"imagenet": _attribute(self.classifier.module, self.layer, x, top)}
+        if self.run is not None:
+            maps["policy"] = _attribute(self.run.target(self.action, feats, proprio, camera), self.layer, x, 0)
+        return x, top, maps
+
+
+def _condition(cfg: SaliencyConfig, task, cond: str, seeds: list[int], ex: _Explainer, size: int, shadow: int,
+               out: Path) -> dict:
+    """Render one condition's frames, write their PNGs; returns the condition's numbers."""
+    fr = F.collect(task, cond, seeds, cfg.steps, size, shadow)
+    feats = ex.encoder.encode(fr.pixels) if ex.run is not None else None  # (F, n_cams, D)
+    names = ex.classifier.names
+    frames_out = []
+    for c, camera in enumerate(task.cameras):
+        x, top, maps = ex.maps(fr.pixels[:, c], feats, fr.proprio, c)
+        shown = _input(ex.encoder, fr.pixels[:, c], (0.0, 0.0, 0.0), (1.0, 1.0, 1.0)).permute(0, 2, 3, 1).cpu().numpy()
+        masks = _resample_masks(ex.encoder, fr.masks[:, c])
+        for i in range(len(x)):
+            png = Path(cond) / f"ep{seeds.index(fr.seeds[i])}_t{fr.steps[i]:03d}_{camera}.png"
+            mass = {name: _masses(cam[i], grads[i], masks[i]) for name, (cam, grads) in maps.items()}
+            labels = {"imagenet": f"class {top[i]} ({names[top[i]][:16]})", "policy": f"policy {cfg.action}"}
+            panels = [(labels[name], maps[name][0][i], maps[name][1][i], mass[name]["gradcam"]["either"],
+                       mass[name]["guided_backprop"]["either"]) for name in maps]
+            write_frame(out / png, shown[i], masks[i][2], panels,
+                        f"{task.id} {cond} seed {fr.seeds[i]} t={fr.steps[i]} {camera}")
+            frames_out.append({"seed": fr.seeds[i], "step": fr.steps[i], "camera": camera, "png": str(png),
+                               "top1": {"index": top[i], "name": names[top[i]]},
+                               "area": {role: float(masks[i][r].mean()) for r, role in enumerate(MASK_ROLES)},
+                               "mass": mass})
+    targets = ["imagenet"] + (["policy"] if ex.run is not None else [])
+    return {
+        "frames": frames_out,
+        "area": _mean(f["area"]["either"] for f in frames_out),
+        "object_mass": {name: {m: _mean(f["mass"][name][m]["either"] for f in frames_out) for m in METHODS}
+                        for name in targets},
+        "condition_params": fr.params[::len(cfg.steps)],  # one per episode
+    }
+
+
 def run(cfg: SaliencyConfig, progress=lambda msg: None) -> dict:
     t0 = time.perf_counter()
     task = get_task(cfg.task)
@@ -142,8 +195,7 @@ def run(cfg: SaliencyConfig, progress=lambda msg: None) -> dict:
     encoder, weights, size, shadow, policy_run = _setup(cfg)
     classifier = imagenet_classifier(encoder, weights, cfg.seed)
     prepare_for_guided_backprop(encoder.module)  # forward unchanged; ReLU6 becomes a ReLU Captum can guide
-    layer = gradcam_layer(encoder)
-    names = classifier.names
+    ex = _Explainer(encoder, classifier, gradcam_layer(encoder), policy_run, cfg.action)
     seeds = eval_seeds(cfg.episodes)
     out = Path(cfg.out)
     targets = {"imagenet": classifier.describe()}
@@ -153,37 +205,7 @@ def run(cfg: SaliencyConfig, progress=lambda msg: None) -> dict:
     per_condition = {}
     for cond in conditions:
         progress(f"{cond}: rendering {len(seeds)} episodes x {len(cfg.steps)} frames")
-        fr = F.collect(task, cond, seeds, cfg.steps, size, shadow)
-        frames_out = []
-        feats = encoder.encode(fr.pixels) if policy_run is not None else None  # (F, n_cams, D)
-        for c, camera in enumerate(task.cameras):
-            x = _input(encoder, fr.pixels[:, c])
-            shown = _input(encoder, fr.pixels[:, c], (0.0, 0.0, 0.0), (1.0, 1.0, 1.0)).permute(0, 2, 3, 1).cpu().numpy()
-            masks = _resample_masks(encoder, fr.masks[:, c])
-            top = classifier.top1(x)
-            maps = {"imagenet": _attribute(classifier.module, layer, x, top)}
-            if policy_run is not None:
-                head = policy_run.target(cfg.action, feats, fr.proprio, c)
-                maps["policy"] = _attribute(head, layer, x, 0)
-            for i in range(len(x)):
-                png = Path(cond) / f"ep{seeds.index(fr.seeds[i])}_t{fr.steps[i]:03d}_{camera}.png"
-                mass = {name: _masses(cam[i], grads[i], masks[i]) for name, (cam, grads) in maps.items()}
-                labels = {"imagenet": f"class {top[i]} ({names[top[i]][:16]})", "policy": f"policy {cfg.action}"}
-                panels = [(labels[name], maps[name][0][i], maps[name][1][i], mass[name]["gradcam"]["either"],
-                           mass[name]["guided_backprop"]["either"]) for name in maps]
-                write_frame(out / png, shown[i], masks[i][2], panels,
-                            f"{task.id} {cond} seed {fr.seeds[i]} t={fr.steps[i]} {camera}")
-                frames_out.append({"seed": fr.seeds[i], "step": fr.steps[i], "camera": camera, "png": str(png),
-                                   "top1": {"index": top[i], "name": names[top[i]]},
-                                   "area": {role: float(masks[i][r].mean()) for r, role in enumerate(MASK_ROLES)},
-                                   "mass": mass})
-        per_condition[cond] = {
-            "frames": frames_out,
-            "area": _mean(f["area"]["either"] for f in frames_out),
-            "object_mass": {name: {m: _mean(f["mass"][name][m]["either"] for f in frames_out) for m in METHODS}
-                            for name in targets},
-            "condition_params": fr.params[::len(cfg.steps)],
-        }
+        per_condition[cond] = _condition(cfg, task, cond, seeds, ex, size, shadow, out)
     clean = per_condition["clean"]["object_mass"]
     shift = {cond: {name: {m: (None if v[name][m] is None or clean[name][m] is None else v[name][m] - clean[name][m])
                            for m in METHODS} for name in targets}
