@@ -1,8 +1,10 @@
 """Which pixels show the task's objects and the robot, from MuJoCo's segmentation render.
 
 Objects: the task's `color_targets` (what object-color recolours): a name is a body (every
-geom of its subtree), else a geom. Robot: every geom in the subtree of a body that an
-actuated joint moves (Adroit: the forearm and the hand; DMC: the actuated links).
+geom of its subtree), else a geom. Robot: every geom of a body tree (a child of the world
+body and its subtree) that holds an actuated joint (Adroit: forearm and hand; Meta-World:
+the Sawyer arm and gripper; DMC: the whole cart, arm or body). Objects win where the two
+overlap (a DMC pole is both), so the two masks are disjoint.
 Injected distractor objects, the table, floor and walls are in neither set.
 
 object_mass(saliency, mask) is the share of a map's total mass that falls on the mask:
@@ -48,9 +50,19 @@ def object_geoms(model: mujoco.MjModel, task) -> set[int]:
     return geoms
 
 
+def _top_level(model: mujoco.MjModel, body: int) -> int:
+    """The ancestor of `body` that is a child of the world body."""
+    while model.body_parentid[body] != 0:
+        body = int(model.body_parentid[body])
+    return body
+
+
 def robot_geoms(model: mujoco.MjModel) -> set[int]:
-    """Geoms moved by actuated joints: the subtrees of the actuated joints' bodies."""
-    bodies = {int(model.jnt_bodyid[model.actuator_trnid[a, 0]]) for a in range(model.nu)
+    """Every geom of a robot: the whole tree (under the world body) that holds an actuated joint.
+
+    The whole tree, not only the actuated links: Meta-World's Sawyer arm follows a mocap
+    weld and actuates only its gripper, and its links are robot pixels all the same."""
+    bodies = {_top_level(model, int(model.jnt_bodyid[model.actuator_trnid[a, 0]])) for a in range(model.nu)
               if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT}
     return _geoms_of(model, _subtree(model, bodies)) if bodies else set()
 
@@ -69,7 +81,7 @@ class Segmenter:
         self._renderer.enable_segmentation_rendering()
         lookup = np.zeros((len(ROLES), self.model.ngeom + 1), bool)  # last column: background (id -1)
         lookup[0, sorted(self.objects)] = True
-        lookup[1, sorted(self.robot)] = True
+        lookup[1, sorted(self.robot - self.objects)] = True
         self._lookup = lookup
 
     def masks(self, data: mujoco.MjData, camera: int) -> np.ndarray:
