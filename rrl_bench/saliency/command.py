@@ -184,6 +184,9 @@ def _condition(cfg: SaliencyConfig, task, cond: str, seeds: list[int], ex: _Expl
         "area": _mean(f["area"]["either"] for f in frames_out),
         "object_mass": {name: {m: _mean(f["mass"][name][m]["either"] for f in frames_out) for m in METHODS}
                         for name in targets},
+        # frames whose map was zero everywhere; the means above leave them out
+        "zero_maps": {name: {m: sum(f["mass"][name][m]["either"] is None for f in frames_out) for m in METHODS}
+                      for name in targets},
         "condition_params": fr.params[::len(cfg.steps)],  # one per episode
     }
 
@@ -217,7 +220,8 @@ def run(cfg: SaliencyConfig, progress=lambda msg: None) -> dict:
         "frames": {"seeds": seeds, "steps": list(cfg.steps), "actions": "zero (every actuator at mid-range)",
                    "seed_source": "rrl_bench.evaluate.eval_seeds"},
         "mass": "share of each map's mass on object or robot pixels (MuJoCo segmentation), mean over frames; "
-                "Grad-CAM after ReLU, guided backprop as |gradient| summed over colour channels",
+                "Grad-CAM after ReLU, guided backprop as |gradient| summed over colour channels; frames whose map is "
+                "zero everywhere are left out of the mean (per_condition.*.zero_maps counts them)",
         "summary": {cond: {"area": per_condition[cond]["area"], **per_condition[cond]["object_mass"]}
                     for cond in conditions},
         "shift": shift,

@@ -82,6 +82,8 @@ def test_saliency_with_a_run_adds_the_policy_target(tmp_path):
     assert all(summary["summary"][c]["policy"]["guided_backprop"] is not None for c in summary["conditions"])
     frame = summary["per_condition"]["clean"]["frames"][0]
     assert set(frame["mass"]) == {"imagenet", "policy"}
+    zero = summary["per_condition"]["clean"]["zero_maps"]["policy"]["gradcam"]
+    assert zero == (frame["mass"]["policy"]["gradcam"]["either"] is None)
 
 
 @pytest.mark.parametrize("args, message", [
