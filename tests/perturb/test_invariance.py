@@ -1,5 +1,5 @@
 """Physics invariance over all twelve tasks: visual conditions change pixels only, sensor
-conditions change proprio only; the hidden rig changes nothing against the bare model."""
+conditions change proprio only; the hidden rig and texture bank change nothing against the bare model."""
 from __future__ import annotations
 
 import numpy as np
@@ -54,7 +54,7 @@ def test_separately_built_envs_agree():
 
 
 def test_clean_rig_matches_the_unmodified_model(task_id):
-    """The hidden rig: same dynamics, contacts and pixels as the model without it."""
+    """The hidden rig and the unused texture bank: same dynamics, contacts and pixels as the model without them."""
     task = get_task(task_id)
     bare = TaskEnv(task, make_simulator(task, []), Condition("bare"), image_size=SIZE, shadow_size=SHADOW)
     env = build(task_id)
