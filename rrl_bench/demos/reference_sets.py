@@ -6,6 +6,8 @@
   (rebuild.py "observed" mode); the set every door method uses by default (DATASETS).
 - adroit/hammer, pen, relocate: 25 successful episodes of the released DAPG policies.
 - mjrl/peg-insertion, mjrl/reacher: 25 episodes of Meta-World's scripted policies.
+- robosuite/lift, robosuite/stack: 25 episodes of the project's scripted Panda experts
+  (`rrl_bench/demos/experts/panda.py`; build them alone with `--robosuite`).
 
 Expert sets are named by `get_demos`' content hash, so runs find them without generating;
 a smaller n (the smoke profile's 3) is their first n episodes.
@@ -20,7 +22,9 @@ from rrl_bench.demos.format import save_demos
 from rrl_bench.demos.generate import CHECKED_IN_DIR, DATASETS, get_demos
 
 N = 25
-EXPERT_TASKS = ("adroit/hammer", "adroit/pen", "adroit/relocate", "mjrl/peg-insertion", "mjrl/reacher")
+ROBOSUITE_TASKS = ("robosuite/lift", "robosuite/stack")  # door has no expert yet
+EXPERT_TASKS = ("adroit/hammer", "adroit/pen", "adroit/relocate", "mjrl/peg-insertion", "mjrl/reacher",
+                *ROBOSUITE_TASKS)
 HUMAN_DOOR = "door-v0_demos.pickle"
 
 
@@ -33,18 +37,29 @@ def build(hand_dapg: Path, out: Path = CHECKED_IN_DIR, workers: int = 1) -> list
     provenance = {**SOURCE, "source_path": f"dapg/demonstrations/{HUMAN_DOOR}", "collected_by": "human teleoperation"}
     human = replace(human, source={**human.source, **provenance, "path": HUMAN_DOOR})
     written = [save_demos(human, out / DATASETS["adroit/door"]).path]
-    for task in EXPERT_TASKS:
-        written.append(get_demos(task, N, seed=0, cache_dir=out, workers=workers, progress=True, source="expert").path)
-    return written
+    return written + build_expert_sets(EXPERT_TASKS, out, workers)
+
+
+def build_expert_sets(tasks, out: Path = CHECKED_IN_DIR, workers: int = 1) -> list[Path]:
+    return [get_demos(t, N, seed=0, cache_dir=out, workers=workers, progress=True, source="expert").path
+            for t in tasks]
 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("hand_dapg", type=Path, help="folder with the hand_dapg release files")
+    parser.add_argument("hand_dapg", type=Path, nargs="?", help="folder with the hand_dapg release files")
     parser.add_argument("--out", type=Path, default=CHECKED_IN_DIR)
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--robosuite", nargs="*", metavar="TASK", default=None,
+                        help="build only these robosuite sets (all of ROBOSUITE_TASKS if none named)")
     args = parser.parse_args(argv)
-    for path in build(args.hand_dapg, args.out, args.workers):
+    if args.robosuite is not None:
+        paths = build_expert_sets(args.robosuite or ROBOSUITE_TASKS, args.out, args.workers)
+    elif args.hand_dapg is None:
+        parser.error("give the hand_dapg folder, or --robosuite")
+    else:
+        paths = build(args.hand_dapg, args.out, args.workers)
+    for path in paths:
         print(f"wrote {path}")
 
 

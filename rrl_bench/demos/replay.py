@@ -25,7 +25,8 @@ from rrl_bench import seeding
 from rrl_bench.demos.format import DemoSet
 
 # sim-state keys that hold a model array with one row per body / geom / site
-_LAYOUT_KEYS = {"body_pos": mujoco.mjtObj.mjOBJ_BODY, "geom_pos": mujoco.mjtObj.mjOBJ_GEOM,
+_LAYOUT_KEYS = {"body_pos": mujoco.mjtObj.mjOBJ_BODY, "body_quat": mujoco.mjtObj.mjOBJ_BODY,
+                "geom_pos": mujoco.mjtObj.mjOBJ_GEOM,
                 "site_pos": mujoco.mjtObj.mjOBJ_SITE}
 # keys a restore may do without (the simulator recomputes them)
 _OPTIONAL_KEYS = {"obs"}

@@ -13,8 +13,9 @@ Free space is judged on a private MjData (the live one is never touched) against
                   (Meta-World's mocap box), configurations outside it are rejected;
   free objects    (a passive tree with a free joint or unlimited slide: pen, hammer, ball,
                   peg): wherever the robot can carry them, i.e. the union of the robot's
-                  swept boxes dilated by the object's size, plus everything below it
-                  (objects fall), plus its own reset box;
+                  swept boxes dilated by the object's size (or, where the simulator
+                  declares its gripper's box, robosuite, that box dilated by the size and
+                  CARRY_PAD), plus everything below it (objects fall), plus its own reset box;
   mocap bodies    (driven from outside the joint tree, Meta-World's hand target): the
                   union of the robot's swept boxes and their own position, dilated;
   marker sites    visible sites of static bodies (Meta-World's goal, relocate's target
@@ -37,6 +38,7 @@ VISIBLE_GROUPS = np.array([1, 1, 1, 0, 0, 0], np.uint8)
 SWEEP_SAMPLES = 256
 SWEEP_MAX_TRIES = 20000
 SWEEP_DILATE = 0.05  # fraction of a swept box's size added on every side
+CARRY_PAD = 0.1  # metres from a declared gripper box to the far side of an object it holds
 
 
 class Geometry:
@@ -50,8 +52,14 @@ class Geometry:
         body_static = ((m.body_weldid == 0) | (np.arange(m.nbody) == 0)) & ~mocap
         self.static_geoms = np.array([g for g in range(m.ngeom)
                                       if g not in rig and body_static[m.geom_bodyid[g]]], int)
-        # mocap bodies move with whatever drives them (Meta-World's hand): kept out like the robot
-        self.mocap_geoms = np.array([g for g in range(m.ngeom) if mocap[m.geom_bodyid[g]]], int)
+        # mocap bodies move with whatever drives them (Meta-World's hand): kept out like the robot;
+        # a mocap marker that drives nothing and touches nothing (robosuite's IK-target
+        # markers) is not part of the scene's physics and is left out
+        welded = {int(b) for e in range(m.neq) if m.eq_type[e] == mujoco.mjtEq.mjEQ_WELD
+                  for b in (m.eq_obj1id[e], m.eq_obj2id[e])}
+        self.mocap_geoms = np.array([g for g in range(m.ngeom) if mocap[m.geom_bodyid[g]]
+                                     and (int(m.geom_bodyid[g]) in welded or m.geom_contype[g] or m.geom_conaffinity[g])],
+                                    int)
         # visible static sites are task markers (Meta-World's goal, relocate's target): kept clear too
         self.static_sites = np.array([i for i in range(m.nsite) if body_static[m.site_bodyid[i]]
                                       and m.site_group[i] <= 2 and m.site_rgba[i, 3] > 0], int)
@@ -129,6 +137,8 @@ class Geometry:
                         self.inf_mask[i] |= np.abs(axis) > 1e-6
                 b = m.body_parentid[b]
         hints = _workspace_hints(self.scene.sim, m)
+        # a simulator that declares where its gripper works says where objects get carried too
+        self.carry_boxes = [(a, z) for _, a, z in hints] if getattr(self.scene.sim, "workspace_hints", None) else []
         rng = np.random.default_rng(0)  # fixed: the sweep is a property of the model
         c, h = self._anchor_boxes(s)  # the current configuration is always in the sweep
         lo, hi = c - h, c + h
@@ -200,7 +210,11 @@ class Geometry:
             olo, ohi = s.geom_xpos[g] - r[:, None], s.geom_xpos[g] + r[:, None]
             size = float(np.max(r)) * 2
             lo, hi = olo.min(0), ohi.max(0)
-            if robot_lo is not None:
+            if self.carry_boxes:  # carried in the gripper, which stays in its declared box
+                reach = size + CARRY_PAD
+                for a, z in self.carry_boxes:
+                    lo, hi = np.minimum(lo, a - reach), np.maximum(hi, z + reach)
+            elif robot_lo is not None:
                 lo, hi = np.minimum(lo, robot_lo - size), np.maximum(hi, robot_hi + size)
             lo = lo.copy()
             lo[2] = -np.inf  # a dropped object falls
@@ -315,7 +329,14 @@ class _QposSampler:
 
 
 def _workspace_hints(sim, m) -> list[tuple[int, np.ndarray, np.ndarray]]:
-    """Bounds a simulator puts on a body (Meta-World: the hand stays in the mocap box)."""
+    """Bounds a simulator puts on a body (Meta-World: the hand stays in the mocap box).
+
+    A simulator may declare its own as `workspace_hints`: (body name, low, high) triples
+    (robosuite: the gripper kept over the table, see rrl_bench/tasks/panda.py).
+    """
+    declared = getattr(sim, "workspace_hints", None)
+    if declared is not None:
+        return [(m.body(name).id, np.asarray(lo, float), np.asarray(hi, float)) for name, lo, hi in declared]
     env = getattr(getattr(sim, "env", None), "unwrapped", None)
     lo, hi = getattr(env, "mocap_low", None), getattr(env, "mocap_high", None)
     if lo is None or hi is None:

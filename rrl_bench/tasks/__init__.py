@@ -22,6 +22,10 @@ def make_simulator(task: TaskSpec, editors: list, reward: str = "sparse", horizo
         from rrl_bench.tasks.sawyer import SawyerSimulator
 
         return SawyerSimulator(task.backend.split()[2], horizon or task.horizon, editors)
+    if task.family == "robosuite":
+        from rrl_bench.tasks.panda import PandaSimulator
+
+        return PandaSimulator(task.backend.split()[2], reward, horizon or task.horizon, editors)
     if task.family == "dmc":
         from rrl_bench.tasks.dmc import DMCSimulator
 
@@ -39,7 +43,7 @@ def make(task_id: str, condition: str = "clean", seed: int | None = None, *, ima
     """Build task `task_id` under evaluation `condition`.
 
     reward: "sparse" (default, as the paper) or "dense" (Adroit dense with the palm-distance
-    sign corrected; Meta-World and DMC have one reward and ignore this).
+    sign corrected; robosuite's shaped reward; Meta-World and DMC have one reward and ignore this).
     shadow_size: shadow map size in pixels; 0 turns shadows off.
     horizon: override the task's episode length (small profiles).
     seed: if given, the env is reset with it once so that `env.reset()` continues the stream.

@@ -65,6 +65,8 @@ class TaskEnv(gym.Env):
             obs_spaces["pixels"] = spaces.Box(0, 255, (len(task.cameras), image_size, image_size, 3), np.uint8)
             self._renderer = self._make_renderer(shadow_size)
             self._camera_ids = [sim.model.camera(name).id for name in task.cameras]
+        # a family may hide geom groups the way its own renderer does (robosuite: collision geoms)
+        self._scene_option = getattr(sim, "scene_option", None)
         self.observation_space = spaces.Dict(obs_spaces)
         self._t = 0
         self._next_seed = None
@@ -121,7 +123,7 @@ class TaskEnv(gym.Env):
         t0 = time.perf_counter()
         frames = np.empty((len(self._camera_ids), self.image_size, self.image_size, 3), np.uint8)
         for i, cam in enumerate(self._camera_ids):
-            self._renderer.update_scene(self.sim.data, camera=cam)
+            self._renderer.update_scene(self.sim.data, camera=cam, scene_option=self._scene_option)
             self._renderer.render(out=frames[i])
             self.renders += 1
         self.seconds["render"] += time.perf_counter() - t0

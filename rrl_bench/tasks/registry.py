@@ -1,4 +1,4 @@
-"""The task registry: twelve tasks across three simulator families, tagged like dm_control's suite."""
+"""The task registry: fifteen tasks across four simulator families, tagged like dm_control's suite."""
 from __future__ import annotations
 
 from rrl_bench.tasks.spec import CameraSpec, TaskSpec
@@ -15,6 +15,15 @@ def _adroit(name, horizon, cameras, added, color_targets, success_steps, desc):
         backend=_ADROIT.format(name.capitalize()), horizon=horizon, cameras=cameras,
         metric="success", success_steps=success_steps, added_cameras=added,
         color_targets=color_targets, tags=("adroit", "manipulation", "hand", "demos"),
+    )
+
+
+def _robosuite(name, env, horizon, color_targets, desc):
+    return TaskSpec(
+        id=f"robosuite/{name}", family="robosuite", description=desc,
+        backend=f"robosuite 1.5.2 {env} (Panda, OSC_POSE, 20 Hz)", horizon=horizon, cameras=("agentview",),
+        metric="success", success_steps=0, color_targets=color_targets,
+        tags=("robosuite", "manipulation", "panda", "demos"),
     )
 
 
@@ -51,6 +60,9 @@ TASKS: dict[str, TaskSpec] = {t.id: t for t in [
         metric="success", success_steps=0, color_targets=("obj", "goal"),
         tags=("mjrl", "metaworld", "reaching", "sawyer", "demos"),
     ),
+    _robosuite("lift", "Lift", 100, ("cube_main",), "Panda arm picks up a cube and lifts it"),
+    _robosuite("door", "Door", 150, ("Door_main",), "Panda arm turns the handle and pulls the door open"),
+    _robosuite("stack", "Stack", 150, ("cubeA_main", "cubeB_main"), "Panda arm stacks one cube on another"),
     _dmc("cartpole", "swingup", 8, "fixed", ("slider", "hinge_1"), ("cart", "pole_1"), "Swing up and balance a pole on a cart"),
     _dmc("reacher", "easy", 4, "fixed", ("shoulder", "wrist"), ("arm", "hand", "finger", "target"), "Two-link arm reaches a large target"),
     _dmc("cheetah", "run", 4, "side", ("bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"),

@@ -17,7 +17,7 @@ class CameraSpec:
 @dataclass(frozen=True)
 class TaskSpec:
     id: str
-    family: str  # "adroit" | "mjrl" | "dmc"
+    family: str  # "adroit" | "mjrl" | "dmc" | "robosuite"
     description: str
     backend: str  # which upstream environment implements it
     horizon: int  # control steps per episode (after action repeat)

@@ -16,6 +16,8 @@ Meta-World tasks use the scripted policies Meta-World ships (they read the state
 Adroit tasks use the DAPG authors' released policies (`released.py`, mean action; they
 replaced the project's scripted stage controllers, which solved the tasks but could not be
 cloned from the state the policy sees: velocity feedback, stage timers, remembered offsets);
+robosuite tasks use scripted controllers on the state vector (`panda.py`: stage chosen
+from the current positions and gripper opening every step, no timers);
 DMC tasks have no expert: the paper's methods need no DMC demonstrations.
 """
 from __future__ import annotations
@@ -84,6 +86,7 @@ def _lazy(module: str, attr: str) -> Callable[[str, int], Expert]:
 
 
 _ADROIT = _lazy("rrl_bench.demos.experts.released", "make_released_expert")
+_PANDA = _lazy("rrl_bench.demos.experts.panda", "make_panda_expert")
 EXPERTS: dict[str, Callable[[str, int], Expert]] = {
     "mjrl/peg-insertion": _metaworld("SawyerPegInsertionSideV3Policy"),
     "mjrl/reacher": _metaworld("SawyerReachV3Policy"),
@@ -91,6 +94,8 @@ EXPERTS: dict[str, Callable[[str, int], Expert]] = {
     "adroit/door": _ADROIT,
     "adroit/hammer": _ADROIT,
     "adroit/relocate": _ADROIT,
+    "robosuite/lift": _PANDA,
+    "robosuite/stack": _PANDA,
 }
 
 

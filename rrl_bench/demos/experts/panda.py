@@ -1,0 +1,141 @@
+"""Scripted experts for the robosuite Panda tasks, on the state the policy sees.
+
+Each `act` is a function of the current `state` vector alone (read through the
+simulator's `state_layout`): the stage (reach, descend, close, lift, ...) is decided from
+positions and the gripper opening every step, never from a timer or a remembered flag,
+so a policy cloned from the demos sees everything the expert decided from. Actions are
+robosuite's OSC_POSE deltas: position (1 = 5 cm) and axis-angle rotation (1 = 0.5 rad)
+in the robot base frame (aligned with the world in these tasks), then the gripper
+(-1 open, +1 close). Quaternions in robosuite's observations are (x, y, z, w).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+POS_SCALE = 0.05  # metres per unit action (robosuite's default OSC output_max)
+ROT_SCALE = 0.5  # radians per unit action
+OPEN, CLOSE = -1.0, 1.0
+DOWN = np.diag([1.0, -1.0, -1.0])  # gripper pointing down, fingers closing along world y at yaw 0
+
+
+def _rot(quat_xyzw) -> np.ndarray:
+    return Rotation.from_quat(quat_xyzw).as_matrix()
+
+
+def _yaw(R: np.ndarray) -> float:
+    return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+def _wrap(a: float, period: float) -> float:
+    return float((a + period / 2) % period - period / 2)
+
+
+def _action(eef, target, R_cur, R_target, grip: float, gain: float = 1.0) -> np.ndarray:
+    move = np.clip(gain * (np.asarray(target) - eef) / POS_SCALE, -1.0, 1.0)
+    turn = np.clip(Rotation.from_matrix(R_target @ R_cur.T).as_rotvec() / ROT_SCALE, -1.0, 1.0)
+    return np.concatenate([move, turn, [grip]])
+
+
+def _down_at_yaw(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ DOWN
+
+
+class _PandaExpert:
+    version = "1"
+
+    def reset(self, env) -> None:  # stateless: every decision is made from the current state
+        self._layout = env.sim.state_layout()
+
+    def _read(self, env) -> dict[str, np.ndarray]:
+        s = env.sim.state()
+        return {k: s[sl] for k, sl in self._layout.items()}
+
+
+class _CubeGrasp(_PandaExpert):
+    """Reach above a cube, descend with the fingers open and aligned to its faces, close, lift."""
+
+    APPROACH = 0.06  # metres above the grasp point while aligning in x, y
+    ALIGNED = 0.012  # x, y error at which the arm descends
+    AT_CUBE = 0.015  # per-axis error at which the fingers close
+    OPEN_GAP = 0.075  # finger gap above which the gripper counts as open
+    GRASP_HEIGHT = 0.0  # grasp this far above the cube's centre
+
+    def grasp(self, o, cube_pos, cube_quat, carry_target) -> np.ndarray:
+        eef, R = o["robot0_eef_pos"], _rot(o["robot0_eef_quat"])
+        gap = float(o["robot0_gripper_qpos"][0] - o["robot0_gripper_qpos"][1])
+        yaw = _yaw(R)
+        # the cube is symmetric under quarter turns: align with the face nearest the fingers
+        R_target = _down_at_yaw(yaw + _wrap(_yaw(_rot(cube_quat)) - yaw, np.pi / 2))
+        cube_pos = cube_pos + [0.0, 0.0, self.GRASP_HEIGHT]  # the grasp point
+        err = cube_pos - eef
+        near = bool(np.all(np.abs(err) < self.AT_CUBE))
+        holding = near and 0.01 < gap < self.OPEN_GAP and err[2] > -0.03
+        if holding and gap < 0.05:  # closed on the cube: carry it
+            return _action(eef, carry_target, R, R_target, CLOSE)
+        if near and gap < self.OPEN_GAP:  # closing around it
+            return _action(eef, cube_pos, R, R_target, CLOSE)
+        xy = float(np.linalg.norm(err[:2]))
+        if xy > self.ALIGNED:  # line up above the cube (rising first if low)
+            target = cube_pos + [0.0, 0.0, self.APPROACH]
+            if eef[2] < cube_pos[2] + 0.02:
+                target = np.array([eef[0], eef[1], cube_pos[2] + self.APPROACH])
+            return _action(eef, target, R, R_target, OPEN)
+        if near:  # at the grasp point, open: close
+            return _action(eef, cube_pos, R, R_target, CLOSE)
+        return _action(eef, cube_pos, R, R_target, OPEN)  # descend
+
+
+class LiftExpert(_CubeGrasp):
+    name = "rrl_bench.demos.experts.panda.LiftExpert"
+    LIFT = 0.15  # carry the cube this far above the table (success: 4 cm)
+
+    def act(self, env) -> np.ndarray:
+        o = self._read(env)
+        table = env.sim.env.model.mujoco_arena.table_offset[2]
+        cube = o["cube_pos"]
+        carry = np.array([cube[0], cube[1], table + self.LIFT])
+        return self.grasp(o, cube, o["cube_quat"], carry)
+
+
+_EXPERTS = {"robosuite/lift": LiftExpert}
+
+
+def make_panda_expert(task_id: str, seed: int):
+    if task_id not in _EXPERTS:
+        raise NotImplementedError(f"no scripted Panda expert for {task_id}")
+    return _EXPERTS[task_id]()
+
+
+
+class StackExpert(_CubeGrasp):
+    """Grasp cube A, carry it over cube B, lower it onto B, let go and back off upward."""
+
+    name = "rrl_bench.demos.experts.panda.StackExpert"
+    CLEARANCE = 0.03  # cube A's bottom this far above B's top while moving across
+    GRASP_HEIGHT = 0.012  # high on A, so the fingertips stay above its bottom face
+    OVER = 0.008  # x, y error at which A is lowered onto B
+
+    def act(self, env) -> np.ndarray:
+        o = self._read(env)
+        a_pos, b_pos = o["cubeA_pos"], o["cubeB_pos"]
+        half = float(env.sim.env.cubeA.size[2] + env.sim.env.cubeB.size[2])  # task constants
+        eef, R = o["robot0_eef_pos"], _rot(o["robot0_eef_quat"])
+        gap = float(o["robot0_gripper_qpos"][0] - o["robot0_gripper_qpos"][1])
+        over = float(np.linalg.norm(a_pos[:2] - b_pos[:2]))
+        # the fingertips reach below A and meet B first: A is let go from up to 1.2 cm above B
+        on_b = over < 0.015 and -0.004 < a_pos[2] - b_pos[2] - half < 0.012
+        if on_b:  # placed: open in place (the command takes five steps), then back off upward
+            R_keep = _down_at_yaw(_yaw(R))
+            target = eef if gap < self.OPEN_GAP else a_pos + [0.0, 0.0, 0.1]
+            return _action(eef, target, R, R_keep, OPEN)
+        if over < self.OVER:
+            carry = np.array([b_pos[0], b_pos[1], b_pos[2] + half])
+        else:
+            carry = np.array([b_pos[0], b_pos[1], b_pos[2] + half + self.CLEARANCE])
+        # carry_target is where the cube goes; the gripper holds it at its centre
+        return self.grasp(o, a_pos, o["cubeA_quat"], carry + (eef - a_pos))
+
+
+_EXPERTS["robosuite/stack"] = StackExpert
