@@ -26,20 +26,23 @@ def measure(task_id: str, shadow_size: int, image_size: int, steps: int) -> dict
         step_ms.append(1e3 * (t1 - t0))
         render_ms.append(1e3 * (t2 - t1) / len(env.task.cameras))
     env.close()
-    return {"task": task_id, "shadow_size": shadow_size, "image_size": image_size,
+    return {"task": task_id, "family": env.task.family, "shadow_size": shadow_size, "image_size": image_size,
             "step_ms": statistics.median(step_ms), "render_ms_per_frame": statistics.median(render_ms)}
 
 
 @click.command("render")
 @click.option("--task", "tasks", multiple=True, help="task ids (default: all)")
+@click.option("--family", "families", multiple=True,
+              type=click.Choice(sorted({t.family for t in TASKS.values()})), help="every task of these families")
 @click.option("--shadow-sizes", default="0,1024,4096", show_default=True, help="comma-separated; 0 = shadows off")
 @click.option("--image-size", default=128, show_default=True)
 @click.option("--steps", default=30, show_default=True)
 @click.option("--json", "as_json", is_flag=True)
-def command(tasks, shadow_sizes, image_size, steps, as_json):
+def command(tasks, families, shadow_sizes, image_size, steps, as_json):
     """Median physics-step and render cost per frame, for each task and shadow map size."""
     sizes = [int(s) for s in shadow_sizes.split(",")]
-    rows = [measure(t, s, image_size, steps) for t in (tasks or TASKS) for s in sizes]
+    chosen = list(tasks) + [t for t, spec in TASKS.items() if spec.family in families and t not in tasks]
+    rows = [measure(t, s, image_size, steps) for t in (chosen or TASKS) for s in sizes]
     if as_json:
         click.echo(json.dumps(rows, indent=2))
         return
