@@ -62,7 +62,7 @@ def _subtree(model, root: int) -> set[int]:
     return out
 
 
-def _resolve_targets(model, task) -> tuple[dict[int, str], dict[int, str]]:
+def resolve_targets(model, task) -> tuple[dict[int, str], dict[int, str]]:
     """Visible target geoms and sites: a name is a body (its subtree), else a geom, else a site."""
     geoms: dict[int, str] = {}
     sites: dict[int, str] = {}
@@ -100,7 +100,7 @@ def _texture_mean_rgb(model, tex: int) -> np.ndarray:
 
 
 def color_slots(model, task) -> list[ColorSlot]:
-    target_geoms, target_sites = _resolve_targets(model, task)
+    target_geoms, target_sites = resolve_targets(model, task)
 
     def from_material(g):
         return model.geom_matid[g] >= 0 and np.array_equal(model.geom_rgba[g], DEFAULT_RGBA)

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from rrl_bench.perturb.colors import _resolve_targets
+from rrl_bench.perturb.colors import resolve_targets
 from rrl_bench.perturb.params import Choices, Interval, Number, Params
 from rrl_bench.perturb.scene import RIG_BODY
 
@@ -98,7 +98,7 @@ def surface_groups(model, task) -> list[SurfaceGroup]:
         if b != rig and model.body_weldid[b] == 0 and model.geom_group[g] <= 2 and model.geom_rgba[g, 3] > 0:
             owner[g] = "scene"
     if task.color_targets:
-        for g, name in _resolve_targets(model, task)[0].items():
+        for g, name in resolve_targets(model, task)[0].items():
             owner.setdefault(g, name)
     groups: dict[tuple, list[int]] = {}
     for g, who in owner.items():
