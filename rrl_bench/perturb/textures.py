@@ -40,9 +40,9 @@ PLANE_REPEAT = 4.0  # texture repeats per metre on planes
 class TextureParams(Params):
     KIND = "texture"
     FIELDS = {
-        "p": Number(0.75, lo=0.0, hi=1.0, doc="probability that a surface group is retextured"),
+        "p": Number(0.7, lo=0.0, hi=1.0, doc="probability that a surface group is retextured"),
         "patterns": Choices(PATTERNS, allowed=PATTERNS),
-        "tint": Interval((0.4, 1.0), lo=0.0, hi=1.0, doc="per-channel multiplier of the texture"),
+        "tint": Interval((0.3, 1.0), lo=0.0, hi=1.0, doc="per-channel multiplier of the texture"),
     }
     NEUTRAL = {"p": 0.0}  # strength 0 (sweeps): nothing retextured
     p: float = FIELDS["p"].default

@@ -59,7 +59,7 @@ def test_list_distractors_shows_each_presets_ranges():
     out = CliRunner().invoke(main, ["list", "distractors"])
     assert out.exit_code == 0, out.output
     assert "hard: camera_pose shift=[0, 0.1] angle=[0, 10]" in out.output
-    assert "medium: texture p=0.75 patterns=[checker, gradient, noise] tint=[0.4, 1]" in out.output
+    assert "medium: texture p=0.7 patterns=[checker, gradient, noise] tint=[0.3, 1]" in out.output
     items = {i["id"]: i for i in json.loads(CliRunner().invoke(main, ["list", "distractors", "--json"]).output)}
     assert items["camera-pose"]["ranges"]["easy"] == {"camera_pose": {"shift": [0.0, 0.02], "angle": [0.0, 2.0]}}
     assert items["texture"]["strength"] and not items["random-object"]["strength"]
