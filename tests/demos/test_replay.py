@@ -26,7 +26,8 @@ def _demos(task_id, n=2, horizon=T):
     return DemoSet(task_id, horizon, {"kind": "expert", "name": "test", "version": "0"}, tuple(eps))
 
 
-@pytest.mark.parametrize("task_id", ["mjrl/peg-insertion", "adroit/door", "adroit/relocate", "dmc/reacher-easy"])
+@pytest.mark.parametrize("task_id", ["mjrl/peg-insertion", "adroit/door", "adroit/relocate", "dmc/reacher-easy",
+                                     "robosuite/door"])
 def test_restoring_reproduces_the_recorded_state_exactly(task_id):
     ds = _demos(task_id)
     env = rrl_bench.make(task_id, pixels=False)
@@ -63,7 +64,7 @@ def _live_pixels(task_id, steps=6):
 
 
 @pytest.mark.parametrize("task_id", [
-    "mjrl/reacher", "dmc/reacher-easy", "adroit/door",
+    "mjrl/reacher", "dmc/reacher-easy", "adroit/door", "robosuite/door",
 ])
 def test_replayed_pixels_equal_the_live_frames(task_id):
     ds, live = _live_pixels(task_id)
