@@ -52,14 +52,17 @@ class Geometry:
         body_static = ((m.body_weldid == 0) | (np.arange(m.nbody) == 0)) & ~mocap
         self.static_geoms = np.array([g for g in range(m.ngeom)
                                       if g not in rig and body_static[m.geom_bodyid[g]]], int)
-        # mocap bodies move with whatever drives them (Meta-World's hand): kept out like the robot;
-        # a mocap marker that drives nothing and touches nothing (robosuite's IK-target
-        # markers) is not part of the scene's physics and is left out
+        # mocap bodies move with whatever drives them (Meta-World's hand): kept out like the robot.
+        # Where a simulator declares its workspace (robosuite), a mocap marker that drives
+        # nothing and touches nothing (its IK-target markers) is not part of the scene and is
+        # left out; elsewhere every mocap geom stays (Adroit's vive tracker), so the draws of
+        # existing tasks never move (tests/perturb/test_reference_draws.py).
         welded = {int(b) for e in range(m.neq) if m.eq_type[e] == mujoco.mjtEq.mjEQ_WELD
                   for b in (m.eq_obj1id[e], m.eq_obj2id[e])}
+        declared = getattr(scene.sim, "workspace_hints", None) is not None
         self.mocap_geoms = np.array([g for g in range(m.ngeom) if mocap[m.geom_bodyid[g]]
-                                     and (int(m.geom_bodyid[g]) in welded or m.geom_contype[g] or m.geom_conaffinity[g])],
-                                    int)
+                                     and (not declared or int(m.geom_bodyid[g]) in welded
+                                          or m.geom_contype[g] or m.geom_conaffinity[g])], int)
         # visible static sites are task markers (Meta-World's goal, relocate's target): kept clear too
         self.static_sites = np.array([i for i in range(m.nsite) if body_static[m.site_bodyid[i]]
                                       and m.site_group[i] <= 2 and m.site_rgba[i, 3] > 0], int)
