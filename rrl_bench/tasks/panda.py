@@ -53,8 +53,9 @@ _GRIPPER_JOINTS = ("gripper0_right_finger_joint1", "gripper0_right_finger_joint2
 # bodies no controller here uses): hidden too.
 COLLISION_GROUP = 3
 _GEOM_GROUPS = (1, 1, 0, 0, 0, 0)
-# Where the gripper works: over the middle of the table (objects, door handle), up to 50 cm above it. Injected distractors keep
-# clear of every arm configuration with the gripper in this box (perturb/placement.py).
+# Where the gripper works: over the middle of the table (objects, door handle), up to 50 cm
+# above it. Injected distractors keep clear of every arm configuration with the gripper in
+# this box, and of everything it could carry there (perturb/placement.py).
 # robosuite has no hard bound (Meta-World's mocap box is one): an arm raised above it may
 # pass through a distractor, which never collides, so physics is unaffected either way.
 WORKSPACE = ("gripper0_right_eef", (-0.35, -0.4, 0.8), (0.15, 0.3, 1.3))
@@ -76,8 +77,7 @@ def _with_edited_model(cls, editors: list[SpecEditor]):
 
 
 class PandaSimulator:
-    def __init__(self, env_name: str, reward: str, horizon: int, editors: list[SpecEditor],
-                 env_kwargs: dict | None = None):
+    def __init__(self, env_name: str, reward: str, horizon: int, editors: list[SpecEditor]):
         if reward not in ("sparse", "dense"):
             raise ValueError(f"reward must be 'sparse' or 'dense', got {reward!r}")
         cls = _with_edited_model(robosuite.environments.base.REGISTERED_ENVS[env_name], editors)
@@ -85,7 +85,7 @@ class PandaSimulator:
             robots=ROBOT, controller_configs=load_composite_controller_config(controller=CONTROLLER, robot=ROBOT),
             has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False,
             reward_shaping=reward == "dense", hard_reset=False, ignore_done=True, horizon=horizon,
-            seed=MODEL_SEED, **(env_kwargs or {}),
+            seed=MODEL_SEED,
         )
         self.model, self.data = self.env.sim.model._model, self.env.sim.data._data
         self.model.geom_group[self.model.geom_group == 0] = COLLISION_GROUP  # (the rig's slots are in 5)
