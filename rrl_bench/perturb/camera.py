@@ -52,13 +52,7 @@ class _Cam:
 
 def _cams(scene) -> list[_Cam]:
     m = scene.model
-    data = mujoco.MjData(m)  # private: the live data is not touched
-    data.qpos[:] = scene.data.qpos
-    data.mocap_pos[:] = scene.data.mocap_pos
-    data.mocap_quat[:] = scene.data.mocap_quat
-    mujoco.mj_kinematics(m, data)
-    mujoco.mj_comPos(m, data)
-    mujoco.mj_camlight(m, data)
+    data = scene.posed_copy()
     out = []
     for name in scene.task.cameras:
         c = m.camera(name).id

@@ -107,13 +107,7 @@ class LightFrame:
 
 def light_frames(scene) -> list[LightFrame]:
     m = scene.model
-    data = mujoco.MjData(m)  # private: the live data is not touched
-    data.qpos[:] = scene.data.qpos
-    data.mocap_pos[:] = scene.data.mocap_pos
-    data.mocap_quat[:] = scene.data.mocap_quat
-    mujoco.mj_kinematics(m, data)
-    mujoco.mj_comPos(m, data)
-    mujoco.mj_camlight(m, data)
+    data = scene.posed_copy()
     return [LightFrame(m, data, i) for i in range(m.nlight)]
 
 

@@ -69,6 +69,19 @@ class Scene:
         self._cam0 = {f: getattr(m, f).copy() for f in _CAM_FIELDS}  # camera-pose moves cameras
         self._geometry = None
 
+    def posed_copy(self) -> mujoco.MjData:
+        """A private MjData at the live pose, with body, camera and light frames computed
+        (mj_kinematics, mj_comPos, mj_camlight): the live data is never touched."""
+        m = self.model
+        data = mujoco.MjData(m)
+        data.qpos[:] = self.data.qpos
+        data.mocap_pos[:] = self.data.mocap_pos
+        data.mocap_quat[:] = self.data.mocap_quat
+        mujoco.mj_kinematics(m, data)
+        mujoco.mj_comPos(m, data)
+        mujoco.mj_camlight(m, data)
+        return data
+
     # -- restore -------------------------------------------------------------------------
     def track_colors(self, geoms, mats, sites=()) -> None:
         """Declare the geom, material and site colours a condition changes (restored every reset)."""

@@ -1,4 +1,5 @@
-"""Dependencies run one way: trainers ask the store for shared inputs and never import the driver."""
+"""Dependencies run one way (tasks <- perturb <- encoders <- algos <- saliency <- runner <- report):
+trainers ask the store for shared inputs and never import the driver."""
 import ast
 from pathlib import Path
 
@@ -38,4 +39,19 @@ def test_demos_and_encoders_never_import_algos():
             if path.name == "cli.py":  # a family's command-line front end sits above every layer
                 continue
             bad = {m for m in _imports(path) if m.startswith(("rrl_bench.algos",) + ABOVE_ALGOS)}
+            assert not bad, f"{path.relative_to(PKG)} imports {sorted(bad)}"
+
+
+def test_saliency_never_imports_the_layers_above_it():
+    for path in (PKG / "saliency").rglob("*.py"):
+        if path.name == "cli.py":  # the command-line front end borrows the main command's error type
+            continue
+        bad = {m for m in _imports(path) if m.startswith(ABOVE_ALGOS)}
+        assert not bad, f"{path.relative_to(PKG)} imports {sorted(bad)}"
+
+
+def test_lower_layers_never_import_saliency():
+    for folder in ("tasks", "perturb", "encoders", "algos", "demos"):
+        for path in (PKG / folder).rglob("*.py"):
+            bad = {m for m in _imports(path) if m.startswith("rrl_bench.saliency")}
             assert not bad, f"{path.relative_to(PKG)} imports {sorted(bad)}"
