@@ -234,8 +234,8 @@ class _Driver:
             self.store.set_status(spec, "failed", error=result["error"], traceback=result.get("traceback"), **where)
         else:
             worker = result["status"]
-            self.store.set_status(spec, "done", finished=worker.get("finished", time.time()),
-                                  last_train_seconds=worker.get("last_train_seconds"), error=None, **where)
+            times = {k: worker[k] for k in ("finished", "last_train_seconds", "evaluated") if k in worker}
+            self.store.set_status(spec, "done", **{"finished": time.time(), **times}, error=None, **where)
         del self.pending[ref]
         self.board.finish(spec.label)
 

@@ -27,6 +27,8 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
 
         torch.set_num_threads(int(os.environ["RRL_BENCH_THREADS"]))
     store = RunStore(store_root)
+    before = store.status(spec)  # a finished run keeps its training record; new conditions only add evaluations
+    was_done = before.get("state") == "done" and (store.run_dir(spec) / "provenance.json").exists()
     run_dir = store.begin(spec)
     method, task, profile = get_method(spec.method), get_task(spec.task), PROFILES[spec.profile]
     ctx = RunContext(spec, method, task, profile, run_dir, device=device,
@@ -42,8 +44,12 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
             summary = evaluate(agent, task, condition, eval_episodes, profile,
                                progress=lambda d, n, c=condition: progress(spec.label, f"eval {c}", d, n))
             atomic_write_json(path, summary)
-        atomic_write_json(run_dir / "provenance.json", agent.provenance())
-        store.set_status(spec, "done", finished=time.time(), last_train_seconds=train_seconds, error=None)
+        if was_done:  # loaded, not trained: the training's provenance and times stand
+            store.set_status(spec, "done", pid=before.get("pid"), started=before.get("started"),
+                             evaluated=time.time(), error=None)
+        else:
+            atomic_write_json(run_dir / "provenance.json", agent.provenance())
+            store.set_status(spec, "done", finished=time.time(), last_train_seconds=train_seconds, error=None)
     except BaseException as exc:
         store.set_status(spec, "failed" if isinstance(exc, Exception) else "interrupted",
                          error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=8))

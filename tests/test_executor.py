@@ -47,11 +47,16 @@ def test_a_sweep_added_to_a_finished_run_evaluates_without_retraining(tmp_path):
                           'seeds = [0]\nconditions = ["clean"]\neval_episodes = 2\n')
     executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
     (run_dir,) = (tmp_path / "runs" / "_store").iterdir()
-    kept = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in (run_dir / "train" / "final.pt", run_dir / "eval" / "clean.json")}
+    kept = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in (run_dir / "train" / "final.pt", run_dir / "eval" / "clean.json",
+                                                                  run_dir / "provenance.json")}
+    trained = json.loads((run_dir / "status.json").read_text())
     suite_file.write_text(suite_file.read_text() + 'sweep = {factor = "sensor-noise", levels = [0, 0.5, 1]}\n')
     out = executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
-    for p, (mtime, data) in kept.items():  # training and the clean evaluation reused, untouched
+    for p, (mtime, data) in kept.items():  # training, its provenance and the clean evaluation reused, untouched
         assert p.stat().st_mtime_ns == mtime and p.read_bytes() == data, p.name
+    status = json.loads((run_dir / "status.json").read_text())  # the training's times stand
+    assert {k: status[k] for k in ("started", "finished", "last_train_seconds")} == {
+        k: trained[k] for k in ("started", "finished", "last_train_seconds")} and status["evaluated"] > trained["finished"]
     (run,) = json.loads(out.read_text())["runs"]
     assert list(run["conditions"]) == ["clean", "sensor-noise@0", "sensor-noise@0.5", "sensor-noise@1"]
     seeds = {c: [e["seed"] for e in r["episodes"]] for c, r in run["conditions"].items()}
