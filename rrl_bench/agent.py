@@ -1,7 +1,10 @@
 """What a trainer hands back, and what it is handed.
 
 An Agent maps a batch of observation dicts to a batch of deterministic actions; the
-evaluator steps several envs in lockstep and calls `act` once per step for all of them.
+evaluator steps several envs in lockstep and calls the act function once per step for all
+of them. An agent whose actions depend on more than the current input (the SAC family's
+frame stacks, a seeded random stream) offers `episodes(seeds)` instead of `act`: a fresh act
+function per batch of episodes, so batches may interleave (the overlapped sampler layout).
 """
 from __future__ import annotations
 
@@ -24,7 +27,8 @@ class Agent(Protocol):
     needs_pixels: bool
 
     def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """obs: each key stacked over envs (axis 0). Returns (n_envs, action_dim), deterministic."""
+        """obs: each key stacked over envs (axis 0). Returns (n_envs, action_dim), deterministic.
+        (Or `episodes(seeds) -> act`, for agents with per-episode state: see above.)"""
 
     def provenance(self) -> dict:
         """Encoder weights identity and anything else a result must record."""
