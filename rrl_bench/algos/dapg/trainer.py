@@ -80,13 +80,36 @@ CONFIGS: dict[tuple[str, str], DAPGConfig] = {
     ("paper", "pixels"): DAPGConfig(iterations=300, trajectories=200, n_demos=25, n_envs=20, checkpoint_every=1),
 }
 PAPER_OVERRIDES = {"adroit/pen": {"trajectories": 400}, "adroit/relocate": {"policy_hidden": (512, 512)}}
+# robosuite's OSC controller runs in Python on each of 25 physics substeps: 13 ms per control
+# step on a quiet core against Adroit's 0.3 ms, so the cpu profile's 90-minute rule needs
+# smaller batches there (docs/suites.md, The cpu profile)
+CPU_FAMILY_OVERRIDES = {
+    ("robosuite", "state"): {"iterations": 40, "trajectories": 30, "n_envs": 10},
+    ("robosuite", "pixels"): {"iterations": 15},
+}
 
 
 def config_for(profile: str, task_id: str, pixels: bool) -> DAPGConfig:
-    cfg = CONFIGS[(profile, "pixels" if pixels else "state")]
+    kind = "pixels" if pixels else "state"
+    cfg = CONFIGS[(profile, kind)]
     if profile == "paper":
         cfg = replace(cfg, **PAPER_OVERRIDES.get(task_id, {}))
+    if profile == "cpu":
+        cfg = replace(cfg, **CPU_FAMILY_OVERRIDES.get((task_id.split("/", 1)[0], kind), {}))
     return cfg
+
+
+def _check_config(path, state: dict, cfg: DAPGConfig) -> None:
+    """A run id does not hash the algorithm's config: refuse to continue a checkpoint trained
+    under another one (older checkpoints carry none and are taken as they are)."""
+    saved = state.get("config")
+    if saved is None:
+        return
+    changed = {k: (saved[k], v) for k, v in json.loads(json.dumps(asdict(cfg))).items() if saved.get(k) != v}
+    if changed:
+        diff = ", ".join(f"{k} {a} -> {b}" for k, (a, b) in sorted(changed.items()))
+        raise ValueError(f"{path} was trained under another DAPG config ({diff}); "
+                         f"remove {path.parent} to train this run again")
 
 
 class PolicyAgent:
@@ -206,11 +229,13 @@ def train(ctx: RunContext) -> PolicyAgent:
     baseline = ValueBaseline(obs_dim, cfg.vf_hidden, batch_size=cfg.vf_batch, epochs=cfg.vf_epochs, seed=seed)
     if final.exists():
         state = torch.load(final, weights_only=True)
+        _check_config(final, state, cfg)
         policy.load_state_dict(state["policy"])
         return PolicyAgent(policy, pipeline, extra)
     curve, start = [], 0
     if ckpt.exists():
         state = torch.load(ckpt, weights_only=True)
+        _check_config(ckpt, state, cfg)
         policy.load_state_dict(state["policy"])
         baseline.load_state_dict(state["baseline"])
         baseline.optim.load_state_dict(state["vf_optim"])
@@ -219,7 +244,7 @@ def train(ctx: RunContext) -> PolicyAgent:
     elif demo_obs is not None:
         bc_stats = behaviour_clone(policy, demo_obs, demo_act, cfg.bc_epochs, cfg.bc_batch, cfg.bc_lr, seed)
         extra["bc"] = bc_stats
-        _atomic_torch_save(ckpt, _state(policy, baseline, 0, 0))
+        _atomic_torch_save(ckpt, _state(policy, baseline, 0, 0, cfg))
 
     # 2. natural policy gradient iterations
     sampler = LockstepSampler(make_kwargs, cfg.n_envs, layout=layout) if iterations else None
@@ -246,17 +271,17 @@ def train(ctx: RunContext) -> PolicyAgent:
             ctx.write_curve(curve)
             ctx.progress("train", k + 1, iterations)
             if (k + 1) % cfg.checkpoint_every == 0 or k + 1 == iterations:
-                _atomic_torch_save(ckpt, _state(policy, baseline, k + 1, len(curve)))
+                _atomic_torch_save(ckpt, _state(policy, baseline, k + 1, len(curve), cfg))
     finally:
         if sampler is not None:
             sampler.close()
-    _atomic_torch_save(final, _state(policy, baseline, iterations, len(curve)))
+    _atomic_torch_save(final, _state(policy, baseline, iterations, len(curve), cfg))
     return PolicyAgent(policy, pipeline, extra)
 
 
-def _state(policy, baseline, iteration, curve_len) -> dict:
+def _state(policy, baseline, iteration, curve_len, cfg: DAPGConfig) -> dict:
     return {"policy": policy.state_dict(), "baseline": baseline.state_dict(), "vf_optim": baseline.optim.state_dict(),
-            "iteration": iteration, "curve_len": curve_len}
+            "iteration": iteration, "curve_len": curve_len, "config": json.loads(json.dumps(asdict(cfg)))}
 
 
 def _explore(policy: GaussianMLP, x: np.ndarray, rngs) -> np.ndarray:

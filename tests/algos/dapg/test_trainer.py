@@ -87,3 +87,22 @@ def test_dapg_demo_term_weight_and_scale():
         assert stats["demo_weight"] == pytest.approx(cfg.lam_0 * cfg.lam_1 ** k)
         npg_stats = dapg.dapg_update(GaussianMLP(3, 2, (8,)), ValueBaseline(3, (8,)), paths, cfg, k, None, None, 0)
         assert npg_stats["demo_weight"] == 0.0
+
+
+def test_a_checkpoint_from_another_config_is_refused(tmp_path, tiny_config, monkeypatch):
+    ctx = _ctx(tmp_path, "run")
+    dapg.train(ctx)
+    monkeypatch.setitem(dapg.CONFIGS, ("smoke", "state"), dataclasses.replace(tiny_config, trajectories=6))
+    with pytest.raises(ValueError, match=r"another DAPG config \(trajectories 4 -> 6\)"):
+        dapg.train(ctx)
+    (ctx.train_dir / "final.pt").unlink()
+    with pytest.raises(ValueError, match="checkpoint.pt was trained under another DAPG config"):
+        dapg.train(ctx)
+
+
+def test_cpu_profile_shrinks_robosuite_batches_only():
+    adroit, lift = dapg.config_for("cpu", "adroit/hammer", False), dapg.config_for("cpu", "robosuite/lift", False)
+    assert (adroit.iterations, adroit.trajectories) == (80, 100)
+    assert (lift.iterations, lift.trajectories, lift.n_envs) == (40, 30, 10)
+    assert dapg.config_for("cpu", "robosuite/lift", True).iterations == 15
+    assert dapg.config_for("paper", "robosuite/lift", False) == dapg.CONFIGS[("paper", "state")]
