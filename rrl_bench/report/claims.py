@@ -275,6 +275,9 @@ def _cost(scope, rrl: _Group, ferm: _Group, costs: list[RunCost], reps) -> list[
     else:
         verdict = HOLDS if ff > fr else FAILS if ff < fr else UNCLEAR
         note = f"FERM/RRL {ff / fr:.3g}x" if fr else ""
+        recounted = [lab for lab, cs in ((_label(rrl), cr), (_label(ferm), cf)) if any(c.flops_recounted for c in cs.values())]
+        if recounted:
+            note += f"; {' and '.join(recounted)} counted after training (scripts/recount_sac_flops.py)"
     rows.append(ClaimRow("e", scope, "", "training FLOPs per env step (RRL: encoder forward per frame x cameras; "
                          "FERM: SAC and CURL updates + acting)",
                          ((_label(ferm), ff), (_label(rrl), fr)), verdict, note, " FLOPs", "FLOPs"))

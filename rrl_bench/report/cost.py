@@ -37,6 +37,7 @@ class RunCost:
     flops_per_frame: float | None = None
     frames: int = 0  # frames through the encoder during training: env steps x cameras
     total_flops: float | None = None
+    flops_recounted: bool = False  # counted after training (scripts/recount_sac_flops.py), not by the run
 
     @property
     def learning_s(self) -> float:
@@ -110,7 +111,7 @@ def run_cost(run: dict, store_root, suite_device: str) -> RunCost:
     key = group_key(run)
     return RunCost(run["run_id"], key.task, key.method, key.encoder, key.weights, key.profile, int(run["seed"]),
                    device, steps, total, phases, eval_s, cams, float(flops) if flops else None, frames,
-                   float(total_flops) if total_flops else None)
+                   float(total_flops) if total_flops else None, bool((prov.get("flops") or {}).get("recounted")))
 
 
 def suite_costs(results: dict, store_root) -> list[RunCost]:

@@ -110,3 +110,12 @@ def test_the_same_input_gives_the_same_verdicts(holds, tmp_path):
     (-11, -9, -10, True, cl.UNCLEAR)])
 def test_interval_rule(lo, hi, threshold, inclusive, want):
     assert cl._sign(Estimate((lo + hi) / 2, lo, hi, 3, 25, "seeds"), threshold, inclusive) == want
+
+
+def test_flops_counted_after_training_are_named_in_the_note(tmp_path):
+    ferm = {"flops": {"total": 1e18, "recounted": "scripts/recount_sac_flops.py: ..."}}
+    rows = _claims(_suite(tmp_path, tasks=("adroit/hammer",), **{**HOLDS, "prov": {"FERM": ferm}}))
+    e = next(r for r in rows if r["claim"] == "e" and r["part"] == "FLOPs")
+    assert e["verdict"] == cl.HOLDS and "FERM counted after training" in e["note"]
+    plain = _claims(_suite(tmp_path / "plain", tasks=("adroit/hammer",), **HOLDS))
+    assert "after training" not in next(r for r in plain if r["claim"] == "e" and r["part"] == "FLOPs")["note"]
