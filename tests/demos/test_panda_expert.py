@@ -1,14 +1,20 @@
-"""The scripted robosuite expert: solves a short episode, and decides from the state alone."""
+"""The scripted robosuite experts: solve a short episode, and decide from the state alone."""
 import numpy as np
+import pytest
 
 from rrl_bench.demos.experts import make_expert
 from rrl_bench.tasks import make
 
+# (task, short horizon that still solves, steps checked for Markov, check every k steps)
+CASES = {"robosuite/lift": (40, 30, 6),  # reaching, descending, closing, lifting
+         "robosuite/door": (100, 100, 10)}  # reaching, moving in, closing, turning, pulling
 
-def test_lift_expert_solves_a_short_episode():
-    env = make("robosuite/lift", pixels=False, horizon=40)
+
+@pytest.mark.parametrize("task_id", CASES)
+def test_expert_solves_a_short_episode(task_id):
+    env = make(task_id, pixels=False, horizon=CASES[task_id][0])
     env.reset(seed=5)
-    expert = make_expert("robosuite/lift", 0)
+    expert = make_expert(task_id, 0)
     expert.reset(env)
     solved = False
     for _ in range(env.horizon):
@@ -17,18 +23,20 @@ def test_lift_expert_solves_a_short_episode():
     assert solved
 
 
-def test_lift_expert_is_a_function_of_the_state():
+@pytest.mark.parametrize("task_id", CASES)
+def test_expert_is_a_function_of_the_state(task_id):
     """Restored into another env with a fresh expert and no history, it acts the same."""
-    env, other = make("robosuite/lift", pixels=False), make("robosuite/lift", pixels=False)
+    _, steps, every = CASES[task_id]
+    env, other = make(task_id, pixels=False), make(task_id, pixels=False)
     env.reset(seed=2)
     other.reset(seed=8)
-    expert = make_expert("robosuite/lift", 0)
+    expert = make_expert(task_id, 0)
     expert.reset(env)
-    for t in range(30):
+    for t in range(steps):
         a = expert.act(env)
-        if t % 6 == 5:  # reaching, descending, closing, lifting
+        if t % every == every - 1:
             other.sim.set_sim_state(env.sim.get_sim_state())
-            fresh = make_expert("robosuite/lift", 1)
+            fresh = make_expert(task_id, 1)
             fresh.reset(other)
             np.testing.assert_array_equal(fresh.act(other), a)
         env.step(a)

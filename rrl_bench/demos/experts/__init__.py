@@ -96,6 +96,7 @@ EXPERTS: dict[str, Callable[[str, int], Expert]] = {
     "adroit/relocate": _ADROIT,
     "robosuite/lift": _PANDA,
     "robosuite/stack": _PANDA,
+    "robosuite/door": _PANDA,
 }
 
 

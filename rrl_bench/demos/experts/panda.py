@@ -139,3 +139,78 @@ class StackExpert(_CubeGrasp):
 
 
 _EXPERTS["robosuite/stack"] = StackExpert
+
+
+# Door (door_lock.xml), in the door body's frame: the handle turns about the door's y axis
+# (+angle: lever tip down), the latch frees past about 1.25 rad, the door swings toward the
+# robot (-y) about its hinge, which stops at 0.4 rad (success: 0.3).
+_LATCH_AXIS = np.array([-0.175, -0.10, -0.025])  # where the handle's axis meets the lever
+_HANDLE_SITE_R = 0.125  # the handle_pos site, this far along the lever
+_INTO_DOOR = np.array([0.0, 1.0, 0.0])
+
+
+def _lever(angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """The lever's direction at a handle angle, and the way its tip moves as the angle grows."""
+    return np.array([np.cos(angle), 0.0, -np.sin(angle)]), np.array([-np.sin(angle), 0.0, -np.cos(angle)])
+
+
+class DoorExpert(_PandaExpert):
+    """Face the door, pinch the lever top and bottom, turn it down past the latch, pull.
+
+    The gripper points into the door with its fingers across the lever, so turning the lever
+    is a roll of the wrist (joint 7); the roll is about +1.5 rad, so the gripper comes in
+    rolled the other way (joint 7 near -1) and the lever turns with the grip, not by friction.
+    """
+
+    name = "rrl_bench.demos.experts.panda.DoorExpert"
+    GRASP_R = 0.10  # grasp the lever this far from its axis (it is 15 cm long)
+    BACK = 0.07  # line up this far in front of the lever, then move straight in
+    AT = 0.012  # per-axis error (door frame) at which the fingers close
+    HELD = 0.02  # ... and within which a closed grip counts as holding the lever
+    LEAD = 0.35  # turn the lever toward this much past its current angle
+    FREE = 1.3  # handle angle past which the latch is clear: pull
+    PULL = 0.08  # pull target, metres out from the door, eased off near the hinge stop
+
+    def act(self, env) -> np.ndarray:
+        o = self._read(env)
+        eef, R = o["robot0_eef_pos"], _rot(o["robot0_eef_quat"])
+        gap = float(o["robot0_gripper_qpos"][0] - o["robot0_gripper_qpos"][1])
+        angle, hinge = float(o["handle_qpos"][0]), float(o["hinge_qpos"][0])
+        # the door's yaw (placement and hinge) from where the handle site sits around door_pos
+        site = _LATCH_AXIS + _HANDLE_SITE_R * _lever(angle)[0]
+        d = o["handle_pos"] - o["door_pos"]
+        R_door = Rotation.from_euler("z", np.arctan2(d[1], d[0]) - np.arctan2(site[1], site[0])).as_matrix()
+        into = R_door @ _INTO_DOOR
+
+        def grasp(a):  # eef pose holding the lever at angle a: fingers along its sweep
+            u, sweep = _lever(a)
+            y, z = R_door @ sweep, into
+            return o["door_pos"] + R_door @ (_LATCH_AXIS + self.GRASP_R * u), np.column_stack([np.cross(y, z), y, z])
+
+        pos, R_grasp = grasp(angle)
+        err = R_door.T @ (eef - pos)
+        side = float(np.hypot(err[0], err[2]))  # off the grasp point in the door's plane
+        if side < self.HELD and abs(err[1]) < self.HELD and gap < 0.06:  # holding: turn, then pull
+            target, R_target = grasp(min(angle + self.LEAD, 1.57))
+            if angle > self.FREE:
+                target = target - self.PULL * np.clip((0.38 - hinge) / 0.1, 0.0, 1.0) * into
+            return _action(eef, target, R, R_target, CLOSE)
+        if side < self.AT and abs(err[1]) < self.AT:  # at the lever, open: close on it
+            return _action(eef, pos, R, R_grasp, CLOSE)
+        if side > 0.01 or err[1] < -self.BACK - 0.005 or Rotation.from_matrix(R_grasp @ R.T).magnitude() > 0.1:
+            return self._reach(eef, pos - self.BACK * into, R, R_grasp)
+        return _action(eef, pos, R, R_grasp, OPEN)  # lined up in front: move in
+
+    @staticmethod
+    def _reach(eef, target, R, R_target) -> np.ndarray:
+        a = _action(eef, target, R, R_target, OPEN)
+        turn = Rotation.from_matrix(R_target @ R.T).as_rotvec()
+        angle = float(np.linalg.norm(turn))
+        # from the start pose the grasp is about a half turn away either way: take the way that
+        # rolls joint 7 (the gripper's own axis) down, or the lever turn would run it into its limit
+        if angle > 2.0 and turn @ R[:, 2] > 0:
+            a[3:6] = np.clip((turn - 2 * np.pi * turn / angle) / ROT_SCALE, -1.0, 1.0)
+        return a
+
+
+_EXPERTS["robosuite/door"] = DoorExpert
