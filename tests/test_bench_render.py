@@ -16,4 +16,4 @@ def test_family_option_selects_every_task_of_the_family():
                                        "--steps", "1", "--json"])
     assert out.exit_code == 0, out.output
     rows = json.loads(out.output)
-    assert [r["task"] for r in rows] == ["robosuite/lift", "robosuite/door", "robosuite/stack"]
+    assert [r["task"] for r in rows] == ["robosuite/lift", "robosuite/door", "robosuite/stack", "robosuite/pick-place-can"]

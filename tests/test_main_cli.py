@@ -14,8 +14,8 @@ def test_list_json_gives_objects_with_id_and_description(what):
     assert isinstance(items, list)
     assert all(isinstance(i["id"], str) and isinstance(i["description"], str) for i in items)
     if what == "tasks":
-        assert len(items) == 15 and any("Meta-World" in i["backend"] for i in items)
-        assert {i["id"] for i in items} >= {"robosuite/lift", "robosuite/door", "robosuite/stack"}
+        assert len(items) == 16 and any("Meta-World" in i["backend"] for i in items)
+        assert {i["id"] for i in items} >= {"robosuite/lift", "robosuite/door", "robosuite/stack", "robosuite/pick-place-can"}
 
 
 def test_help_lists_the_commands():

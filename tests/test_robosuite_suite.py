@@ -10,7 +10,7 @@ from rrl_bench.suites import load_suite
 @pytest.mark.parametrize("profile", sorted(PROFILES))
 def test_robosuite_suite_validates_at_every_profile(profile):
     suite = load_suite("robosuite", profile=profile)
-    assert set(suite.tasks) == {"robosuite/lift", "robosuite/stack", "robosuite/door"} and suite.profile == profile
+    assert set(suite.tasks) == {"robosuite/lift", "robosuite/stack", "robosuite/door", "robosuite/pick-place-can"} and suite.profile == profile
     assert {"DAPG(State)", "RRL(EfficientNet-Lite0)", "FERM"} == set(suite.methods)
 
 

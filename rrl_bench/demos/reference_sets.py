@@ -6,7 +6,7 @@
   (rebuild.py "observed" mode); the set every door method uses by default (DATASETS).
 - adroit/hammer, pen, relocate: 25 successful episodes of the released DAPG policies.
 - mjrl/peg-insertion, mjrl/reacher: 25 episodes of Meta-World's scripted policies.
-- robosuite/lift, robosuite/stack, robosuite/door: 25 episodes of the project's scripted Panda experts
+- robosuite/lift, stack, door, pick-place-can: 25 episodes of the project's scripted Panda experts
   (`rrl_bench/demos/experts/panda.py`; build them alone with `--robosuite`).
 
 Expert sets are named by `get_demos`' content hash, so runs find them without generating;
@@ -22,7 +22,7 @@ from rrl_bench.demos.format import save_demos
 from rrl_bench.demos.generate import CHECKED_IN_DIR, DATASETS, get_demos
 
 N = 25
-ROBOSUITE_TASKS = ("robosuite/lift", "robosuite/stack", "robosuite/door")
+ROBOSUITE_TASKS = ("robosuite/lift", "robosuite/stack", "robosuite/door", "robosuite/pick-place-can")
 EXPERT_TASKS = ("adroit/hammer", "adroit/pen", "adroit/relocate", "mjrl/peg-insertion", "mjrl/reacher",
                 *ROBOSUITE_TASKS)
 HUMAN_DOOR = "door-v0_demos.pickle"

@@ -59,6 +59,9 @@ _GEOM_GROUPS = (1, 1, 0, 0, 0, 0)
 # robosuite has no hard bound (Meta-World's mocap box is one): an arm raised above it may
 # pass through a distractor, which never collides, so physics is unaffected either way.
 WORKSPACE = ("gripper0_right_eef", (-0.35, -0.4, 0.8), (0.15, 0.3, 1.3))
+# PickPlace's bins are not the table: the gripper works over both of them (can bin at
+# y < 0, target bin at y > 0; their walls span x -0.11..0.31, y -0.51..0.54), up to 50 cm above.
+WORKSPACES = {"PickPlaceCan": ("gripper0_right_eef", (-0.15, -0.5, 0.8), (0.3, 0.53, 1.3))}
 
 
 def _with_edited_model(cls, editors: list[SpecEditor]):
@@ -93,7 +96,7 @@ class PandaSimulator:
         self.action_space = spaces.Box(low.astype(np.float32), high.astype(np.float32))
         self.proprio_qposadr = np.array([self.model.joint(n).qposadr[0] for n in _ARM_JOINTS + _GRIPPER_JOINTS])
         self.proprio_dim = len(self.proprio_qposadr)
-        self.workspace_hints = [WORKSPACE]
+        self.workspace_hints = [WORKSPACES.get(env_name, WORKSPACE)]
         self.scene_option = mujoco.MjvOption()
         self.scene_option.geomgroup[:] = _GEOM_GROUPS
         self._gripper = self.env.robots[0].gripper["right"]
@@ -136,6 +139,9 @@ class PandaSimulator:
         self.data.qacc_warmstart[:] = warm
 
     def _observe(self) -> None:
+        # Twice: PickPlace's object-to-gripper poses read the gripper pose robosuite cached in
+        # the previous pass (one substep old after a step); the second pass reads this one's.
+        self.env._get_observations(force_update=True)
         obs = self.env._get_observations(force_update=True)
         self._obs = np.concatenate([np.ravel(obs[k]) for k in self._keys]).astype(np.float64)
 

@@ -1,4 +1,4 @@
-"""The task registry: fifteen tasks across four simulator families, tagged like dm_control's suite."""
+"""The task registry: sixteen tasks across four simulator families, tagged like dm_control's suite."""
 from __future__ import annotations
 
 from rrl_bench.tasks.spec import CameraSpec, TaskSpec
@@ -63,6 +63,8 @@ TASKS: dict[str, TaskSpec] = {t.id: t for t in [
     _robosuite("lift", "Lift", 100, ("cube_main",), "Panda arm picks up a cube and lifts it"),
     _robosuite("door", "Door", 150, ("Door_main",), "Panda arm turns the handle and pulls the door open"),
     _robosuite("stack", "Stack", 150, ("cubeA_main", "cubeB_main"), "Panda arm stacks one cube on another"),
+    _robosuite("pick-place-can", "PickPlaceCan", 200, ("Can_main", "VisualCan_main"),
+               "Panda arm picks a can out of one bin and places it in its quadrant of the other"),
     _dmc("cartpole", "swingup", 8, "fixed", ("slider", "hinge_1"), ("cart", "pole_1"), "Swing up and balance a pole on a cart"),
     _dmc("reacher", "easy", 4, "fixed", ("shoulder", "wrist"), ("arm", "hand", "finger", "target"), "Two-link arm reaches a large target"),
     _dmc("cheetah", "run", 4, "side", ("bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"),

@@ -15,7 +15,7 @@ REGENERATE = "regenerate with: python -m rrl_bench.demos.reference_sets ../share
 def test_every_task_with_an_expert_has_a_25_demo_set():
     sets = {load_demos(p).task_id: load_demos(p) for p in SETS}
     assert set(sets) == {"adroit/hammer", "adroit/pen", "adroit/relocate", "mjrl/peg-insertion", "mjrl/reacher",
-                         "robosuite/lift", "robosuite/stack", "robosuite/door"}
+                         "robosuite/lift", "robosuite/stack", "robosuite/door", "robosuite/pick-place-can"}
     assert all(len(ds) == 25 for ds in sets.values())
     assert all(sets[t].source["name"].startswith("hand_dapg/") for t in ("adroit/hammer", "adroit/pen", "adroit/relocate"))
 

@@ -7,7 +7,8 @@ from rrl_bench.tasks import make
 
 # (task, short horizon that still solves, steps checked for Markov, check every k steps)
 CASES = {"robosuite/lift": (40, 30, 6),  # reaching, descending, closing, lifting
-         "robosuite/door": (100, 100, 10)}  # reaching, moving in, closing, turning, pulling
+         "robosuite/door": (100, 100, 10),  # reaching, moving in, closing, turning, pulling
+         "robosuite/pick-place-can": (140, 100, 10)}  # reaching, grasping, lifting, carrying, placing
 
 
 @pytest.mark.parametrize("task_id", CASES)

@@ -1,4 +1,4 @@
-"""Physics invariance over all fifteen tasks: visual conditions change pixels only, sensor
+"""Physics invariance over all sixteen tasks: visual conditions change pixels only, sensor
 conditions change proprio only; the hidden rig and texture bank change nothing against the bare model."""
 from __future__ import annotations
 

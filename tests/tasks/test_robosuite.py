@@ -18,7 +18,8 @@ def _upstream(env_name: str):
                           reward_shaping=False, hard_reset=False, ignore_done=True, seed=0)
 
 
-@pytest.mark.parametrize("task_id, env_name", [("robosuite/lift", "Lift"), ("robosuite/door", "Door")])
+@pytest.mark.parametrize("task_id, env_name", [("robosuite/lift", "Lift"), ("robosuite/door", "Door"),
+                                                      ("robosuite/pick-place-can", "PickPlaceCan")])
 def test_physics_and_state_equal_robosuite_despite_our_model_edits(task_id, env_name):
     """The MjSpec route (cameras, distractor rig) and our mj_forward keep robosuite's dynamics."""
     import mujoco
@@ -30,6 +31,12 @@ def test_physics_and_state_equal_robosuite_despite_our_model_edits(task_id, env_
     up.reset()
     np.testing.assert_array_equal(ours.sim.data.qpos, up.sim.data.qpos)
     assert ours.sim.model.nbody == up.sim.model.nbody + 1  # the rig body, appended last
+    # The solver's warm start after a reset is left by how each env was built (it differs in
+    # the last bits); lift's and door's solves converge to the same bits regardless, but
+    # PickPlace parks its three unused objects overlapping at (10, 10, 10), a contact solve
+    # stiff enough to keep that difference. Equal dynamics means equal from the same state.
+    np.testing.assert_allclose(ours.sim.data.qacc_warmstart, up.sim.data.qacc_warmstart, rtol=1e-12, atol=1e-9)
+    up.sim.data.qacc_warmstart[:] = ours.sim.data.qacc_warmstart
     rng = np.random.default_rng(0)
     for _ in range(8):
         a = rng.uniform(-1, 1, 7)
@@ -38,6 +45,7 @@ def test_physics_and_state_equal_robosuite_despite_our_model_edits(task_id, env_
         np.testing.assert_array_equal(ours.sim.data.qpos, up.sim.data.qpos)
         np.testing.assert_array_equal(ours.sim.data.qvel, up.sim.data.qvel)
     mujoco.mj_forward(up.sim.model._model, up.sim.data._data)
+    up._get_observations(force_update=True)  # PickPlace's can-to-gripper pose reads the previous pass's gripper
     o = up._get_observations(force_update=True)
     full = np.concatenate([o["object-state"], o["robot0_proprio-state"]])
     acc = slice(len(o["object-state"]) + 28, len(o["object-state"]) + 35)  # joint pos, cos, sin, vel, then acc
@@ -60,15 +68,29 @@ def test_proprio_is_arm_and_gripper_joints_and_state_layout_is_robosuites():
     assert max(s.stop for s in layout.values()) == obs["state"].shape[0]
 
 
-@pytest.mark.parametrize("task_id", ["robosuite/lift", "robosuite/door"])
-def test_reset_seed_places_objects(task_id):
+@pytest.mark.parametrize("task_id, key", [("robosuite/lift", "cube_pos"), ("robosuite/door", "door_pos"),
+                                          ("robosuite/pick-place-can", "Can_pos")])
+def test_reset_seed_places_objects(task_id, key):
     env = make(task_id, pixels=False)
-    key = "cube_pos" if task_id.endswith("lift") else "door_pos"
     where = env.sim.state_layout()[key]
     a = env.reset(seed=1)[0]["state"][where]
     b = env.reset(seed=2)[0]["state"][where]
     c = env.reset(seed=1)[0]["state"][where]
     assert not np.allclose(a, b) and np.array_equal(a, c)
+
+
+@pytest.mark.parametrize("task_id", ROBOSUITE)
+def test_state_is_of_one_instant(task_id):
+    """Every entry is of the state after the step: a further observation pass changes nothing
+    (PickPlace's relative poses once read the gripper pose of one substep before)."""
+    env = make(task_id, pixels=False)
+    env.reset(seed=0)
+    rng = np.random.default_rng(2)
+    for _ in range(4):
+        obs, *_ = env.step(rng.uniform(-1, 1, 7))
+    again = env.sim.env._get_observations(force_update=True)
+    for key, where in env.sim.state_layout().items():
+        np.testing.assert_array_equal(obs["state"][where], np.ravel(again[key]).astype(obs["state"].dtype), err_msg=key)
 
 
 def test_sim_state_restores_a_step_in_another_env():

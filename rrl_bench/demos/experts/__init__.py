@@ -97,6 +97,7 @@ EXPERTS: dict[str, Callable[[str, int], Expert]] = {
     "robosuite/lift": _PANDA,
     "robosuite/stack": _PANDA,
     "robosuite/door": _PANDA,
+    "robosuite/pick-place-can": _PANDA,
 }
 
 

@@ -214,3 +214,76 @@ class DoorExpert(_PandaExpert):
 
 
 _EXPERTS["robosuite/door"] = DoorExpert
+
+
+class PickPlaceCanExpert(_PandaExpert):
+    """Grasp the can from above, lift it clear of the bin walls, carry it over its quadrant of
+    the target bin, lower it, let go and rise.
+
+    The can is a cylinder standing upright: the gripper keeps yaw 0 (no alignment to read).
+    Where to put it is not in `state`: it is robosuite's target for the can
+    (`target_bin_placements`, the centre of the can's quadrant of bin 2), fixed when the env
+    is built, moved 3 cm in x and 4 cm in y toward the robot: with the gripper pointing down
+    the Panda stops 2-3 cm short of the quadrant's centre at that height (joint 2 at its
+    limit). Success needs the can in the quadrant and the gripper over 4 cm from it.
+    """
+
+    name = "rrl_bench.demos.experts.panda.PickPlaceCanExpert"
+    GRASP_HEIGHT = 0.015  # grasp this far above the can's centre (it is 8 cm tall)
+    APPROACH = 0.08  # metres above the grasp point while aligning in x, y
+    ALIGNED = 0.01  # x, y error at which the arm descends
+    AT_CAN = 0.015  # per-axis error at which the fingers close (they open 1.5 cm either side of it)
+    OPEN_GAP = 0.075  # finger gap above which the gripper counts as open (open: 0.079)
+    HELD_GAP = 0.06  # ... below which, at the can, it holds it (closed on the can: 0.049)
+    CARRY_Z = 1.02  # gripper height while carrying: the can's bottom 4 cm above the walls (0.9)
+    CLEAR_Z = 0.95  # can centre height from which it moves across at full speed
+    PLACE_Z = 0.885  # lower the can's centre to here (it rests at 0.86) ...
+    RELEASE_Z = 0.905  # ... and let go once it is below this, inside its quadrant
+    PLACE_OFFSET = np.array([-0.03, -0.04])  # from robosuite's target, toward the robot
+    WALL = 0.01  # half the thickness of the bin walls
+
+    def reset(self, env) -> None:
+        super().reset(env)
+        e = env.sim.env  # task constants, fixed at construction
+        self._place = np.asarray(e.target_bin_placements[e.object_id][:2]) + self.PLACE_OFFSET
+        low = np.asarray(e.bin2_pos[:2], dtype=float)  # the can's quadrant is bin 2's +x, +y quarter
+        self._quadrant = (low + self.WALL, low + np.asarray(e.bin_size[:2]) / 2 - self.WALL)
+
+    def act(self, env) -> np.ndarray:
+        o = self._read(env)
+        eef, R = o["robot0_eef_pos"], _rot(o["robot0_eef_quat"])
+        gap = float(o["robot0_gripper_qpos"][0] - o["robot0_gripper_qpos"][1])
+        can = o["Can_pos"]
+        in_quadrant = bool(np.all(can[:2] > self._quadrant[0]) and np.all(can[:2] < self._quadrant[1]))
+        if in_quadrant and can[2] < self.RELEASE_Z:  # placed: open in place, then rise over it
+            target = eef if gap < self.OPEN_GAP else np.array([can[0], can[1], self.CARRY_Z])
+            return _action(eef, target, R, DOWN, OPEN)
+        grasp = can + [0.0, 0.0, self.GRASP_HEIGHT]
+        err = grasp - eef
+        if np.all(np.abs(err[:2]) < 0.02) and abs(err[2]) < 0.03 and 0.01 < gap < self.HELD_GAP:  # held: carry
+            d = float(np.linalg.norm(self._place - can[:2]))
+            # height: down to PLACE_Z over the place point, up to the carry height 4 cm away
+            z = self.PLACE_Z + (self.CARRY_Z - self.GRASP_HEIGHT - self.PLACE_Z) * float(np.clip((d - 0.01) / 0.03, 0.0, 1.0))
+            # across: only once the can clears the walls (straight up out of the first bin)
+            k = 1.0 if d < 0.04 else float(np.clip((can[2] - self.CLEAR_Z + 0.03) / 0.03, 0.0, 1.0))
+            xy = can[:2] + k * (self._place - can[:2])
+            target = np.array([xy[0], xy[1], z + self.GRASP_HEIGHT]) - err  # where the gripper holds it
+            return _action(eef, target, R, DOWN, CLOSE)
+        near = bool(np.all(np.abs(err) < self.AT_CAN))
+        if near and gap < self.OPEN_GAP:  # closing around it
+            return _action(eef, grasp, R, DOWN, CLOSE)
+        # the x, y error allowed grows from ALIGNED at the approach height to twice that at the
+        # grasp point: near its reach the arm drifts outward as it lowers, and re-aligning from
+        # low there straightens the elbow into its limit (a singularity OSC cannot leave)
+        lowered = float(np.clip((grasp[2] + self.APPROACH - eef[2]) / self.APPROACH, 0.0, 1.0))
+        if float(np.linalg.norm(err[:2])) > self.ALIGNED * (1.0 + lowered):  # line up above the can (rising first if low)
+            target = grasp + [0.0, 0.0, self.APPROACH]
+            if eef[2] < grasp[2] + 0.03:
+                target = np.array([eef[0], eef[1], grasp[2] + self.APPROACH])
+            return _action(eef, target, R, DOWN, OPEN)
+        if near:  # at the grasp point, open: close
+            return _action(eef, grasp, R, DOWN, CLOSE)
+        return _action(eef, grasp, R, DOWN, OPEN, gain=2.0)  # descend (firmly: OSC lags near its reach)
+
+
+_EXPERTS["robosuite/pick-place-can"] = PickPlaceCanExpert
