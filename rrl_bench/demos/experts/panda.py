@@ -42,6 +42,20 @@ def _down_at_yaw(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ DOWN
 
 
+
+def _line_up_descend_close(eef, grasp, R, R_target, near: bool, aligned: float, approach: float,
+                           rise_below: float, gain: float = 1.0) -> np.ndarray:
+    """A top-down grasp with the fingers open: line up `approach` above the grasp point (rising
+    there first if lower than `rise_below` above it), descend, and close once `near`."""
+    if float(np.linalg.norm((grasp - eef)[:2])) > aligned:
+        target = grasp + [0.0, 0.0, approach]
+        if eef[2] < grasp[2] + rise_below:
+            target = np.array([eef[0], eef[1], grasp[2] + approach])
+        return _action(eef, target, R, R_target, OPEN)
+    if near:
+        return _action(eef, grasp, R, R_target, CLOSE)
+    return _action(eef, grasp, R, R_target, OPEN, gain=gain)
+
 class _PandaExpert:
     version = "1"
 
@@ -76,15 +90,7 @@ class _CubeGrasp(_PandaExpert):
             return _action(eef, carry_target, R, R_target, CLOSE)
         if near and gap < self.OPEN_GAP:  # closing around it
             return _action(eef, cube_pos, R, R_target, CLOSE)
-        xy = float(np.linalg.norm(err[:2]))
-        if xy > self.ALIGNED:  # line up above the cube (rising first if low)
-            target = cube_pos + [0.0, 0.0, self.APPROACH]
-            if eef[2] < cube_pos[2] + 0.02:
-                target = np.array([eef[0], eef[1], cube_pos[2] + self.APPROACH])
-            return _action(eef, target, R, R_target, OPEN)
-        if near:  # at the grasp point, open: close
-            return _action(eef, cube_pos, R, R_target, CLOSE)
-        return _action(eef, cube_pos, R, R_target, OPEN)  # descend
+        return _line_up_descend_close(eef, cube_pos, R, R_target, near, self.ALIGNED, self.APPROACH, 0.02)
 
 
 class LiftExpert(_CubeGrasp):
@@ -276,14 +282,9 @@ class PickPlaceCanExpert(_PandaExpert):
         # grasp point: near its reach the arm drifts outward as it lowers, and re-aligning from
         # low there straightens the elbow into its limit (a singularity OSC cannot leave)
         lowered = float(np.clip((grasp[2] + self.APPROACH - eef[2]) / self.APPROACH, 0.0, 1.0))
-        if float(np.linalg.norm(err[:2])) > self.ALIGNED * (1.0 + lowered):  # line up above the can (rising first if low)
-            target = grasp + [0.0, 0.0, self.APPROACH]
-            if eef[2] < grasp[2] + 0.03:
-                target = np.array([eef[0], eef[1], grasp[2] + self.APPROACH])
-            return _action(eef, target, R, DOWN, OPEN)
-        if near:  # at the grasp point, open: close
-            return _action(eef, grasp, R, DOWN, CLOSE)
-        return _action(eef, grasp, R, DOWN, OPEN, gain=2.0)  # descend (firmly: OSC lags near its reach)
+        # descending firmly (gain 2): OSC lags near its reach
+        return _line_up_descend_close(eef, grasp, R, DOWN, near, self.ALIGNED * (1.0 + lowered), self.APPROACH, 0.03,
+                                      gain=2.0)
 
 
 _EXPERTS["robosuite/pick-place-can"] = PickPlaceCanExpert
