@@ -26,7 +26,7 @@ from rrl_bench.algos.sac.config import config_for
 from rrl_bench.algos.sac.obs import SacTrainEnv
 from rrl_bench.methods import get_method
 from rrl_bench.profiles import PROFILES
-from rrl_bench.store import RunSpec, RunStore
+from rrl_bench.store import RunSpec, RunStore, atomic_write_json
 from rrl_bench.tasks import get_task, make
 
 
@@ -81,11 +81,7 @@ def main(argv=None) -> int:
         print(json.dumps({"run": str(run_dir), "flops": flops}))
         if args.write:
             path = run_dir / "provenance.json"
-            prov = json.loads(path.read_text())
-            prov["flops"] = flops
-            tmp = path.with_suffix(".tmp")
-            tmp.write_text(json.dumps(prov, indent=2, sort_keys=True) + "\n")
-            tmp.replace(path)
+            atomic_write_json(path, {**json.loads(path.read_text()), "flops": flops})
     return 0
 
 

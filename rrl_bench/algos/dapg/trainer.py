@@ -99,13 +99,18 @@ def config_for(profile: str, task_id: str, pixels: bool) -> DAPGConfig:
     return cfg
 
 
+def _config_record(cfg: DAPGConfig) -> dict:
+    """The config as a checkpoint stores it (JSON types: tuples become lists)."""
+    return json.loads(json.dumps(asdict(cfg)))
+
+
 def _check_config(path, state: dict, cfg: DAPGConfig) -> None:
     """A run id does not hash the algorithm's config: refuse to continue a checkpoint trained
     under another one (older checkpoints carry none and are taken as they are)."""
     saved = state.get("config")
     if saved is None:
         return
-    changed = {k: (saved[k], v) for k, v in json.loads(json.dumps(asdict(cfg))).items() if saved.get(k) != v}
+    changed = {k: (saved.get(k), v) for k, v in _config_record(cfg).items() if saved.get(k) != v}
     if changed:
         diff = ", ".join(f"{k} {a} -> {b}" for k, (a, b) in sorted(changed.items()))
         raise ValueError(f"{path} was trained under another DAPG config ({diff}); "
@@ -281,7 +286,7 @@ def train(ctx: RunContext) -> PolicyAgent:
 
 def _state(policy, baseline, iteration, curve_len, cfg: DAPGConfig) -> dict:
     return {"policy": policy.state_dict(), "baseline": baseline.state_dict(), "vf_optim": baseline.optim.state_dict(),
-            "iteration": iteration, "curve_len": curve_len, "config": json.loads(json.dumps(asdict(cfg)))}
+            "iteration": iteration, "curve_len": curve_len, "config": _config_record(cfg)}
 
 
 def _explore(policy: GaussianMLP, x: np.ndarray, rngs) -> np.ndarray:

@@ -42,7 +42,6 @@ def _down_at_yaw(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ DOWN
 
 
-
 def _line_up_descend_close(eef, grasp, R, R_target, near: bool, aligned: float, approach: float,
                            rise_below: float, gain: float = 1.0) -> np.ndarray:
     """A top-down grasp with the fingers open: line up `approach` above the grasp point (rising
@@ -55,6 +54,7 @@ def _line_up_descend_close(eef, grasp, R, R_target, near: bool, aligned: float, 
     if near:
         return _action(eef, grasp, R, R_target, CLOSE)
     return _action(eef, grasp, R, R_target, OPEN, gain=gain)
+
 
 class _PandaExpert:
     version = "1"
