@@ -1,3 +1,5 @@
+import json
+
 from rrl_bench import shared_inputs as si
 from rrl_bench.algos.dapg.trainer import config_for as dapg_config
 from rrl_bench.demos.generate import DEMO_SEED
@@ -62,3 +64,17 @@ def test_prepare_trains_vaes_in_parallel_workers_into_the_store(tmp_path):
     from rrl_bench.tasks import get_task
 
     assert vae_entry(get_task("mjrl/reacher"), PROFILES["smoke"], RunStore(tmp_path)) in entries
+    # and the run's provenance names that entry relative to the store, with what building it cost
+    from rrl_bench.agent import RunContext
+    from rrl_bench.algos.dapg.vae_encoder import vae_for_run
+    from rrl_bench.methods import get_method
+
+    run = RunSpec("mjrl/reacher", "RRL(VAE)", 0, "smoke", "imagenet", "test")
+    ctx = RunContext(run, get_method(run.method), get_task(run.task), PROFILES["smoke"], tmp_path / "_store" / "r")
+    described = vae_for_run(ctx).describe()
+    entry = vae_entry(get_task("mjrl/reacher"), PROFILES["smoke"], RunStore(tmp_path))
+    meta = json.loads((entry / "meta.json").read_text())
+    assert described["source"] == f"_vae/{entry.name}/weights.pt"
+    assert described["vae"]["entry"] == f"_vae/{entry.name}" and described["vae"]["n_images"] == 200
+    assert described["vae"]["collect_s"] == meta["collect_s"] > 0 and described["vae"]["train_s"] == meta["train_s"] > 0
+    assert described["vae"]["weights_sha256"] == described["sha256"]

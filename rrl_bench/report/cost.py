@@ -5,6 +5,10 @@ row's own seconds, so they sum); evaluation seconds from the eval records. The 4
 projection is linear in env steps, as in the paper's Figure 5 (left), whose compute
 "does not include the cost of simulation" (Appendix I): `learning_s` below leaves out
 simulate and render, the phases a real robot would not pay for in compute.
+
+An encoder trained for the benchmark (RRL(VAE)'s VAE: collecting frames, then training) is
+built once per task and shared by the task's runs, so its seconds are `pretrain_s`, beside
+the run's own training and evaluation seconds, never summed into them.
 """
 from __future__ import annotations
 
@@ -38,6 +42,11 @@ class RunCost:
     frames: int = 0  # frames through the encoder during training: env steps x cameras
     total_flops: float | None = None
     flops_recounted: bool = False  # counted after training (scripts/recount_sac_flops.py), not by the run
+    pretrain_s: dict[str, float] = field(default_factory=dict)  # shared encoder build, e.g. {"vae collect": s}
+
+    @property
+    def pretrain_total_s(self) -> float:
+        return sum(self.pretrain_s.values())
 
     @property
     def learning_s(self) -> float:
@@ -52,7 +61,8 @@ class RunCost:
         return {k: v * scale for k, v in self.train_phases_s.items()}
 
     def to_dict(self) -> dict:
-        return {**asdict(self), "learning_s": self.learning_s, "projected_4m_s": self.projected_s(),
+        return {**asdict(self), "learning_s": self.learning_s, "pretrain_total_s": self.pretrain_total_s,
+                "projected_4m_s": self.projected_s(),
                 "projected_4m_learning_s": sum(v for k, v in self.projected_s().items() if k not in _NOT_LEARNING)}
 
 
@@ -92,6 +102,11 @@ def _needs_pixels(method: str) -> bool:
     return bool(spec and spec.needs_pixels)
 
 
+def _pretrain(prov: dict) -> dict[str, float]:
+    vae = prov.get("vae") or {}
+    return {f"vae {k[:-2]}": float(vae[k]) for k in ("collect_s", "train_s") if vae.get(k) is not None}
+
+
 def run_cost(run: dict, store_root, suite_device: str) -> RunCost:
     rows = read_curve(store_root, run.get("curve"))
     phases, total = train_phases(rows)
@@ -111,7 +126,8 @@ def run_cost(run: dict, store_root, suite_device: str) -> RunCost:
     key = group_key(run)
     return RunCost(run["run_id"], key.task, key.method, key.encoder, key.weights, key.profile, int(run["seed"]),
                    device, steps, total, phases, eval_s, cams, float(flops) if flops else None, frames,
-                   float(total_flops) if total_flops else None, bool((prov.get("flops") or {}).get("recounted")))
+                   float(total_flops) if total_flops else None, bool((prov.get("flops") or {}).get("recounted")),
+                   _pretrain(prov))
 
 
 def suite_costs(results: dict, store_root) -> list[RunCost]:

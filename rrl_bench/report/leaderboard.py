@@ -14,7 +14,8 @@ Columns (LEADERBOARD_COLUMNS):
                 mean = the midpoint of that range
   n_seeds       training seeds behind the row (blank where the source does not say)
   env_steps     training env steps per seed
-  compute       measured: "<train seconds per seed> s train/seed, <learning hours at 4M> h@4M, <device>"
+  compute       measured: "<train seconds per seed> s train/seed[ + <s> s encoder build/task],
+                <learning hours at 4M> h@4M, <device>" (the build: RRL(VAE)'s VAE, shared by the task's runs)
   code_version  rrl-bench version and git commit, or "paper"
   date          date of the suite run (UTC), or the paper's year
   source        rrl-bench | rrl-bench-unofficial (smoke profile or random weights) | paper
@@ -201,7 +202,9 @@ def _compute_cell(runs: list[dict]) -> str:
     train = sum(c["train_total_s"] for c in runs) / len(runs)
     learn = [c["projected_4m_learning_s"] for c in runs if c["env_steps"]]
     at4m = f", {sum(learn) / len(learn) / 3600:.3g} h@4M" if learn else ""
-    return f"{train:.4g} s train/seed{at4m}, {runs[0]['device']}"
+    built = [c["pretrain_total_s"] for c in runs if c.get("pretrain_total_s")]
+    build = f" + {sum(built) / len(built):.4g} s encoder build/task" if built else ""
+    return f"{train:.4g} s train/seed{build}{at4m}, {runs[0]['device']}"
 
 
 # -- ranking ----------------------------------------------------------------------------------

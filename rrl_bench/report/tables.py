@@ -102,7 +102,9 @@ def cost_table(summary: dict) -> Table:
         stepped = [c for c in runs if c["env_steps"]]
         h4 = _mean([c["projected_4m_learning_s"] / 3600 for c in stepped])
         h4_all = _mean([sum(c["projected_4m_s"].values()) / 3600 for c in stepped])
+        built = [c["pretrain_total_s"] for c in runs if c.get("pretrain_total_s")]
         rows.append((task, label, str(len(runs)), fmt(_mean([c["env_steps"] for c in runs]), 0),
+                     fmt(_mean(built)) if built else "-",
                      fmt(_mean([c["train_total_s"] for c in runs])), shown or "-",
                      fmt(_mean([c["eval_s"].get("total") for c in runs])), _sci(runs[0]["flops_per_frame"]),
                      _sci(_mean([c["total_flops"] for c in runs])), fmt(h4, 2), fmt(h4_all, 2),
@@ -110,10 +112,12 @@ def cost_table(summary: dict) -> Table:
     return Table("cost", "Compute cost (mean per run)",
                  f"Seconds measured on this machine, mean over the seeds of each row (per-run values in results.json); "
                  f"'h @{PROJECT_STEPS / 1e6:g}M' projects training linearly to {PROJECT_STEPS / 1e6:g}M env steps: "
-                 "'learning' leaves out simulate and render as the paper does, 'all' keeps them. FLOPs: one encoder "
-                 "forward pass per frame, and over training (env steps x cameras).",
-                 ("task", "method", "runs", "env steps", "train s", "train s per phase", "eval s", "FLOPs/frame",
-                  "FLOPs total", f"h @{PROJECT_STEPS / 1e6:g}M learning", f"h @{PROJECT_STEPS / 1e6:g}M all", "device"),
+                 "'learning' leaves out simulate and render as the paper does, 'all' keeps them. 'encoder build s': "
+                 "an encoder trained for the benchmark (RRL(VAE): collecting frames and training the VAE), built once "
+                 "per task and shared by its runs, not counted in 'train s'. FLOPs: one encoder forward pass per "
+                 "frame, and over training (env steps x cameras).",
+                 ("task", "method", "runs", "env steps", "encoder build s", "train s", "train s per phase", "eval s",
+                  "FLOPs/frame", "FLOPs total", f"h @{PROJECT_STEPS / 1e6:g}M learning", f"h @{PROJECT_STEPS / 1e6:g}M all", "device"),
                  tuple(rows))
 
 

@@ -39,3 +39,28 @@ def test_projection_is_linear_in_steps(tmp_path):
 def test_no_curve_means_no_steps_and_no_projection():
     phases, total = train_phases([])
     assert (phases, total) == ({}, 0)
+
+
+def test_a_shared_encoder_build_is_shown_beside_the_runs_seconds_not_in_them(tmp_path):
+    from rrl_bench.report.leaderboard import rows_from_summary
+    from rrl_bench.report.summary import build
+    from rrl_bench.report.tables import cost_table
+
+    vae_build = {"vae": {"collect_s": 700.0, "train_s": 1700.0}}
+    path = make_suite(tmp_path, tasks=("adroit/hammer",), methods=("RRL(VAE)", "RRL"), seeds=(0, 1),
+                      prov={"RRL(VAE)": vae_build})
+    results = json.loads(path.read_text())
+    costs = {(c.method, c.seed): c for c in suite_costs(results, tmp_path)}
+    vae, rrl = costs["RRL(VAE)", 0], costs["RRL", 0]
+    assert vae.pretrain_s == {"vae collect": 700.0, "vae train": 1700.0} and vae.pretrain_total_s == 2400.0
+    assert rrl.pretrain_s == {} and rrl.pretrain_total_s == 0.0
+
+    table = cost_table({"cost": [c.to_dict() for c in costs.values()]})
+    col = table.header.index("encoder build s")
+    cells = {row[1]: row[col] for row in table.rows}
+    assert cells == {"RRL(VAE)": "2400.0", "RRL": "-"}  # one build per task, not one per seed
+
+    summary = build(results, tmp_path, reps=50)[0]
+    compute = {r["method"]: r["compute"] for r in rows_from_summary(summary, allow_unofficial=True)}
+    assert "+ 2400 s encoder build/task" in compute["RRL(VAE)"] and "encoder build" not in compute["RRL"]
+

@@ -1,6 +1,7 @@
 """The RRL(VAE) encoder of a run: trained once per task (content-hash cache), then frozen."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from rrl_bench import seeding
@@ -39,8 +40,23 @@ def vae_entry(task: TaskSpec, profile: Profile, store: RunStore, progress: bool 
                       shadow_size=profile.shadow_size, progress=progress)
 
 
+def build_record(entry: Path, store_root: Path) -> dict:
+    """A VAE's provenance: its cache entry relative to the store (the record stays true when the
+    store moves) and what building it cost. One entry serves every run of its task and profile,
+    so the cost report shows these seconds beside a run's own, not inside them."""
+    meta = json.loads((entry / "meta.json").read_text())
+    history = meta.get("history") or [{}]
+    return {"entry": entry.resolve().relative_to(store_root.resolve()).as_posix(), "key": meta["key"],
+            "n_images": meta["config"]["n_images"], "epochs": meta["config"]["epochs"],
+            "collect_s": meta.get("collect_s"), "train_s": meta.get("train_s"),
+            "recon_mse": history[-1].get("recon_mse"), "weights_sha256": meta.get("weights_sha256")}
+
+
 def vae_for_run(ctx: RunContext):
     from rrl_bench.encoders import build_encoder
 
     entry = vae_entry(ctx.task, ctx.profile, ctx.store)
-    return build_encoder("vae", weights=entry, device=ctx.device)
+    encoder = build_encoder("vae", weights=entry, device=ctx.device)
+    record = build_record(entry, ctx.store.root)
+    encoder.weights_id.update(source=f"{record['entry']}/weights.pt", vae=record)
+    return encoder
