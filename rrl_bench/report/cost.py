@@ -66,6 +66,13 @@ class RunCost:
                 "projected_4m_learning_s": sum(v for k, v in self.projected_s().items() if k not in _NOT_LEARNING)}
 
 
+def shared_build_s(costs: list[dict]) -> float | None:
+    """Encoder build seconds of a group of runs (RunCost.to_dict rows): one build serves a
+    task's runs, so the mean over the runs that have one, not a sum; None if none has."""
+    built = [c["pretrain_total_s"] for c in costs if c.get("pretrain_total_s")]
+    return sum(built) / len(built) if built else None
+
+
 def _env_steps(rows: list[dict]) -> int:
     for col in ("env_steps", "samples"):
         vals = [r[col] for r in rows if col in r and math.isfinite(r[col])]

@@ -202,8 +202,10 @@ def _compute_cell(runs: list[dict]) -> str:
     train = sum(c["train_total_s"] for c in runs) / len(runs)
     learn = [c["projected_4m_learning_s"] for c in runs if c["env_steps"]]
     at4m = f", {sum(learn) / len(learn) / 3600:.3g} h@4M" if learn else ""
-    built = [c["pretrain_total_s"] for c in runs if c.get("pretrain_total_s")]
-    build = f" + {sum(built) / len(built):.4g} s encoder build/task" if built else ""
+    from rrl_bench.report.cost import shared_build_s
+
+    built = shared_build_s(runs)
+    build = f" + {built:.4g} s encoder build/task" if built else ""
     return f"{train:.4g} s train/seed{build}{at4m}, {runs[0]['device']}"
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rrl_bench.report.cost import PROJECT_STEPS
+from rrl_bench.report.cost import PROJECT_STEPS, shared_build_s
 
 
 @dataclass(frozen=True)
@@ -102,9 +102,8 @@ def cost_table(summary: dict) -> Table:
         stepped = [c for c in runs if c["env_steps"]]
         h4 = _mean([c["projected_4m_learning_s"] / 3600 for c in stepped])
         h4_all = _mean([sum(c["projected_4m_s"].values()) / 3600 for c in stepped])
-        built = [c["pretrain_total_s"] for c in runs if c.get("pretrain_total_s")]
         rows.append((task, label, str(len(runs)), fmt(_mean([c["env_steps"] for c in runs]), 0),
-                     fmt(_mean(built)) if built else "-",
+                     fmt(shared_build_s(runs)),
                      fmt(_mean([c["train_total_s"] for c in runs])), shown or "-",
                      fmt(_mean([c["eval_s"].get("total") for c in runs])), _sci(runs[0]["flops_per_frame"]),
                      _sci(_mean([c["total_flops"] for c in runs])), fmt(h4, 2), fmt(h4_all, 2),
@@ -117,7 +116,8 @@ def cost_table(summary: dict) -> Table:
                  "per task and shared by its runs, not counted in 'train s'. FLOPs: one encoder forward pass per "
                  "frame, and over training (env steps x cameras).",
                  ("task", "method", "runs", "env steps", "encoder build s", "train s", "train s per phase", "eval s",
-                  "FLOPs/frame", "FLOPs total", f"h @{PROJECT_STEPS / 1e6:g}M learning", f"h @{PROJECT_STEPS / 1e6:g}M all", "device"),
+                  "FLOPs/frame", "FLOPs total", f"h @{PROJECT_STEPS / 1e6:g}M learning",
+                  f"h @{PROJECT_STEPS / 1e6:g}M all", "device"),
                  tuple(rows))
 
 

@@ -84,14 +84,10 @@ def test_reference_claims_regenerate_with_the_same_verdicts():
         assert written == again, report
 
 
-def test_the_readme_states_the_checked_in_reference_results():
+def test_the_readme_states_the_checked_in_reference_results(load_script):
     """The README's tables are what scripts/reference_readme.py writes from the joined report."""
-    import importlib.util
-
     repo = REFERENCE.parents[1]
-    spec = importlib.util.spec_from_file_location("reference_readme", repo / "scripts" / "reference_readme.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_script("reference_readme")
     results = json.loads((REFERENCE / "report" / "results.json").read_text())
     readme = (repo / "README.md").read_text()
     assert f"{mod.BEGIN}\n{mod.section(results)}\n{mod.END}" in readme, \

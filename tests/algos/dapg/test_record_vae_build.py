@@ -1,20 +1,9 @@
 """scripts/record_vae_build.py gives an older RRL(VAE) run the VAE record a run writes today."""
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
-
-SCRIPT = Path(__file__).resolve().parents[3] / "scripts" / "record_vae_build.py"
-
-
-def _script():
-    spec = importlib.util.spec_from_file_location("record_vae_build", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _fixture(tmp_path, loaded_sha="ab" * 32):
@@ -31,9 +20,9 @@ def _fixture(tmp_path, loaded_sha="ab" * 32):
     return run
 
 
-def test_write_records_the_build_and_a_store_relative_source(tmp_path):
+def test_write_records_the_build_and_a_store_relative_source(tmp_path, load_script):
     run = _fixture(tmp_path)
-    assert _script().main([str(run), "--vae-store", str(tmp_path / "scratch"), "--write"]) == 0
+    assert load_script("record_vae_build").main([str(run), "--vae-store", str(tmp_path / "scratch"), "--write"]) == 0
     prov = json.loads((run / "provenance.json").read_text())
     assert prov["source"] == "_vae/k123/weights.pt" and prov["sha256"] == "ab" * 32
     vae = prov["vae"]
@@ -42,15 +31,15 @@ def test_write_records_the_build_and_a_store_relative_source(tmp_path):
     assert "record_vae_build" in vae["recorded"]
 
 
-def test_an_entry_with_other_weights_is_refused_and_nothing_is_written(tmp_path):
+def test_an_entry_with_other_weights_is_refused_and_nothing_is_written(tmp_path, load_script):
     run = _fixture(tmp_path, loaded_sha="cd" * 32)
     before = (run / "provenance.json").read_text()
     with pytest.raises(SystemExit, match="holds weights abababababab, the run loaded cdcdcdcdcdcd"):
-        _script().main([str(run), "--vae-store", str(tmp_path / "scratch"), "--write"])
+        load_script("record_vae_build").main([str(run), "--vae-store", str(tmp_path / "scratch"), "--write"])
     assert (run / "provenance.json").read_text() == before
 
 
-def test_a_missing_entry_names_the_option_to_pass(tmp_path):
+def test_a_missing_entry_names_the_option_to_pass(tmp_path, load_script):
     run = _fixture(tmp_path)
     with pytest.raises(SystemExit, match="--vae-store"):
-        _script().main([str(run), "--vae-store", str(tmp_path / "elsewhere")])
+        load_script("record_vae_build").main([str(run), "--vae-store", str(tmp_path / "elsewhere")])
