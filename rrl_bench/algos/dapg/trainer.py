@@ -236,6 +236,7 @@ def train(ctx: RunContext) -> PolicyAgent:
         state = torch.load(final, weights_only=True)
         _check_config(final, state, cfg)
         policy.load_state_dict(state["policy"])
+        _restore_bc(extra, state)
         return PolicyAgent(policy, pipeline, extra)
     curve, start = [], 0
     if ckpt.exists():
@@ -246,10 +247,10 @@ def train(ctx: RunContext) -> PolicyAgent:
         baseline.optim.load_state_dict(state["vf_optim"])
         start = int(state["iteration"])
         curve = ctx.read_curve()[: int(state["curve_len"])]
+        _restore_bc(extra, state)
     elif demo_obs is not None:
-        bc_stats = behaviour_clone(policy, demo_obs, demo_act, cfg.bc_epochs, cfg.bc_batch, cfg.bc_lr, seed)
-        extra["bc"] = bc_stats
-        _atomic_torch_save(ckpt, _state(policy, baseline, 0, 0, cfg))
+        extra["bc"] = behaviour_clone(policy, demo_obs, demo_act, cfg.bc_epochs, cfg.bc_batch, cfg.bc_lr, seed)
+        _atomic_torch_save(ckpt, _state(policy, baseline, 0, 0, cfg, extra.get("bc")))
 
     # 2. natural policy gradient iterations
     sampler = LockstepSampler(make_kwargs, cfg.n_envs, layout=layout) if iterations else None
@@ -276,17 +277,26 @@ def train(ctx: RunContext) -> PolicyAgent:
             ctx.write_curve(curve)
             ctx.progress("train", k + 1, iterations)
             if (k + 1) % cfg.checkpoint_every == 0 or k + 1 == iterations:
-                _atomic_torch_save(ckpt, _state(policy, baseline, k + 1, len(curve), cfg))
+                _atomic_torch_save(ckpt, _state(policy, baseline, k + 1, len(curve), cfg, extra.get("bc")))
     finally:
         if sampler is not None:
             sampler.close()
-    _atomic_torch_save(final, _state(policy, baseline, iterations, len(curve), cfg))
+    _atomic_torch_save(final, _state(policy, baseline, iterations, len(curve), cfg, extra.get("bc")))
     return PolicyAgent(policy, pipeline, extra)
 
 
-def _state(policy, baseline, iteration, curve_len, cfg: DAPGConfig) -> dict:
-    return {"policy": policy.state_dict(), "baseline": baseline.state_dict(), "vf_optim": baseline.optim.state_dict(),
-            "iteration": iteration, "curve_len": curve_len, "config": _config_record(cfg)}
+def _state(policy, baseline, iteration, curve_len, cfg: DAPGConfig, bc: dict | None) -> dict:
+    state = {"policy": policy.state_dict(), "baseline": baseline.state_dict(), "vf_optim": baseline.optim.state_dict(),
+             "iteration": iteration, "curve_len": curve_len, "config": _config_record(cfg)}
+    if bc is not None:  # the warm start's record, so a resumed run's provenance still has it
+        state["bc"] = bc
+    return state
+
+
+def _restore_bc(extra: dict, state: dict) -> None:
+    """Put the BC record a checkpoint carries back into the provenance (older ones carry none)."""
+    if "bc" in state:
+        extra["bc"] = {k: float(v) for k, v in state["bc"].items()}
 
 
 def _explore(policy: GaussianMLP, x: np.ndarray, rngs) -> np.ndarray:

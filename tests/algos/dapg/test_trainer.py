@@ -66,9 +66,14 @@ def test_resume_after_kill_matches_uninterrupted_run(tmp_path, tiny_config, monk
     resumed = dapg.train(killed)
     assert torch.equal(_params(resumed), _params(reference))
     assert _curve(killed) == _curve(full)
-    # a finished run loads its final policy instead of training again
+    # the resumed run skipped BC, yet its provenance keeps the warm start's record
+    assert "bc_mse_after" in reference.provenance()["bc"]
+    assert resumed.provenance() == reference.provenance()
+    # a finished run loads its final policy instead of training again, with the same record
     monkeypatch.setattr(dapg, "dapg_update", lambda *a, **k: pytest.fail("trained again"))
-    assert torch.equal(_params(dapg.train(killed)), _params(reference))
+    loaded = dapg.train(killed)
+    assert torch.equal(_params(loaded), _params(reference))
+    assert loaded.provenance() == reference.provenance()
 
 
 def test_dapg_demo_term_weight_and_scale():
