@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from rrl_bench.report.aggregate import CLEAN, Aggregate, GroupKey, group_key  # noqa: E402
-from rrl_bench.report.cost import PROJECT_STEPS, RunCost  # noqa: E402
+from rrl_bench.report.cost import PROJECT_STEPS, RunCost, shared_build_s  # noqa: E402
 from rrl_bench.report.load import read_curve  # noqa: E402
 
 DPI = 100
@@ -229,6 +229,11 @@ def compute_cost(costs: list[RunCost]) -> Figure | None:
         hatch = "//" if phase in ("simulate", "render") else None
         ax.barh(methods, hours, left=left, color=cmap(i % 8), hatch=hatch, label=phase, edgecolor="white")
         left += hours
+    # RRL(VAE)'s VAE is built once per task and shared by its seeds: drawn as measured, not projected
+    build_h = np.array([(shared_build_s([c.to_dict() for c in by_method[m]]) or 0.0) / 3600 for m in methods])
+    if build_h.any():
+        ax.barh(methods, build_h, left=left, color="0.6", hatch="xx", edgecolor="white",
+                label="encoder build (once per task)")
     ax.set_xlabel(f"hours per run at {PROJECT_STEPS / 1e6:g}M env steps (projected, linear)")
     ax.invert_yaxis()
     ax.grid(axis="x", alpha=0.3)
@@ -237,7 +242,9 @@ def compute_cost(costs: list[RunCost]) -> Figure | None:
     return Figure("compute-cost", "Compute cost",
                   f"Training seconds per phase, measured and projected linearly to {PROJECT_STEPS / 1e6:g}M env steps, "
                   "mean over runs (paper Figure 5 left). Hatched phases (simulate, render) are left out of the "
-                  "paper's compute definition.", _png(fig))
+                  "paper's compute definition."
+                  + (" The grey cross-hatched segment is a trained encoder's build (RRL(VAE)'s VAE), measured once "
+                     "per task and shared by its seeds, so it is not projected." if build_h.any() else ""), _png(fig))
 
 
 # -- headline ---------------------------------------------------------------------------------------

@@ -64,3 +64,14 @@ def test_a_shared_encoder_build_is_shown_beside_the_runs_seconds_not_in_them(tmp
     compute = {r["method"]: r["compute"] for r in rows_from_summary(summary, allow_unofficial=True)}
     assert "+ 2400 s encoder build/task" in compute["RRL(VAE)"] and "encoder build" not in compute["RRL"]
 
+
+
+def test_the_compute_cost_figure_draws_a_shared_build_only_where_one_was_made(tmp_path):
+    from rrl_bench.report.figures import compute_cost
+
+    with_vae = make_suite(tmp_path / "a", tasks=("adroit/hammer",), methods=("RRL(VAE)", "RRL"), seeds=(0,),
+                          prov={"RRL(VAE)": {"vae": {"collect_s": 700.0, "train_s": 1700.0}}})
+    without = make_suite(tmp_path / "b", tasks=("adroit/hammer",), methods=("RRL",), seeds=(0,))
+    fig = compute_cost(suite_costs(json.loads(with_vae.read_text()), tmp_path / "a"))
+    assert "encoder's build" in fig.caption and fig.png.startswith(b"\x89PNG")
+    assert "encoder's build" not in compute_cost(suite_costs(json.loads(without.read_text()), tmp_path / "b")).caption
