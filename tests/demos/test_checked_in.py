@@ -51,4 +51,5 @@ def test_checked_in_set_is_current_solved_and_restorable(path, tmp_path, monkeyp
     ep = ds.episodes[0]
     for t in range(0, ep.length + 1, 7):
         env.sim.set_sim_state(ep.sim_state(t))
-        np.testing.assert_array_equal(env.sim.state(), ep.states[t])
+        # to float32 rounding: robosuite's state vector can differ in its last bits between CPUs
+        np.testing.assert_allclose(env.sim.state(), ep.states[t], rtol=1e-6, atol=1e-6)

@@ -3,8 +3,8 @@
 draw the same ones for the same task, condition and episode seed. A change that moves them
 (new geoms in the placement's free-space test, a reordered random stream) would silently
 make old and new reference runs face different distractors."""
-import glob
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -25,6 +25,28 @@ def _records() -> list[tuple[str, str, Path]]:
     return out
 
 
+def _same_draws(a, b) -> bool:
+    """Equal structure and values; floats to 1e-12 relative. The raw samples repeat bit for bit,
+    but values computed from them (a normalised light direction) can differ in the last bit
+    between CPUs (numpy picks SIMD kernels per machine), while another draw differs in every digit."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same_draws(a[k], b[k]) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_same_draws(x, y) for x, y in zip(a, b))
+    if isinstance(a, float) or isinstance(b, float):
+        return isinstance(a, (int, float)) and isinstance(b, (int, float)) and math.isclose(a, b, rel_tol=1e-12,
+                                                                                            abs_tol=1e-15)
+    return a == b
+
+
+def test_draw_comparison_allows_the_last_bit_only():
+    rec = {"lights": [{"light": 0, "dir": [-0.22316902062020313, 0.1536380787696778]}]}
+    assert _same_draws({"lights": [{"light": 0, "dir": [-0.2231690206202031, 0.15363807876967778]}]}, rec)
+    assert not _same_draws({"lights": [{"light": 0, "dir": [-0.2231690206, 0.15363807876967778]}]}, rec)
+    assert not _same_draws({"lights": [{"light": 1, "dir": [-0.22316902062020313, 0.1536380787696778]}]}, rec)
+    assert not _same_draws({"lights": []}, rec)
+
+
 @pytest.mark.parametrize("task, condition, record", _records(), ids=lambda v: v if isinstance(v, str) else "")
 def test_condition_draws_match_the_checked_in_reference_records(task, condition, record):
     episodes = json.loads(record.read_text())["episodes"]
@@ -32,7 +54,7 @@ def test_condition_draws_match_the_checked_in_reference_records(task, condition,
     try:
         for e in episodes:
             _, info = env.reset(seed=e["seed"])
-            assert json.loads(json.dumps(info["condition_params"])) == e["condition_params"], (
+            assert _same_draws(json.loads(json.dumps(info["condition_params"])), e["condition_params"]), (
                 f"{task} {condition} seed {e['seed']}: the draws differ from {record}")
     finally:
         env.close()
