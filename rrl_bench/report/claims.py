@@ -214,7 +214,7 @@ def _rule_b(dapg: Estimate, npg: Estimate, d: Estimate) -> tuple[str, str]:
     if _struggles(npg) and d.ci_low > 0:
         return HOLDS, f"NPG(State) below {STRUGGLE:g}%, DAPG(State) clearly above it"
     if _struggles(npg):
-        return UNCLEAR, "NPG(State) struggles, but so does DAPG(State) (no clear gap): budget too small to tell"
+        return UNCLEAR, "NPG(State) struggles, but so does DAPG(State) (no clear gap): the two cannot be told apart here"
     return UNCLEAR, f"NPG(State)'s interval straddles {STRUGGLE:g}%"
 
 
