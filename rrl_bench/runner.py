@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import platform
 import time
 import traceback
 
@@ -48,13 +49,34 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
             store.set_status(spec, "done", pid=before.get("pid"), started=before.get("started"),
                              evaluated=time.time(), error=None)
         else:
-            atomic_write_json(run_dir / "provenance.json", agent.provenance())
+            atomic_write_json(run_dir / "provenance.json", {**agent.provenance(), "machine": machine()})
             store.set_status(spec, "done", finished=time.time(), last_train_seconds=train_seconds, error=None)
     except BaseException as exc:
         store.set_status(spec, "failed" if isinstance(exc, Exception) else "interrupted",
                          error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=8))
         raise
     return collect(store, spec, conditions)
+
+
+def machine() -> dict:
+    """The machine a run trained on: its seconds depend on it (and, across CPUs, the last bits
+    of its floats), and a suite made in pieces has runs from several."""
+    import torch
+
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "torch_threads": torch.get_num_threads(),
+            "host": platform.node()}
+
+
+def cpu_model() -> str:
+    """The CPU's model name (Linux /proc/cpuinfo), else what platform knows."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 def collect(store: RunStore, spec: RunSpec, conditions: list[str]) -> dict:

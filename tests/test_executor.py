@@ -36,6 +36,26 @@ def test_collect_only_writes_results_from_the_store_and_trains_nothing(tmp_path,
     assert [r["status"] for r in runs] == ["done", "done", "new"] and json.loads(out.read_text())["runs_executed"] == 0
 
 
+def test_a_run_records_the_machine_it_trained_on_and_the_cost_row_names_it(tmp_path):
+    import json
+    import os
+
+    from rrl_bench import executor, runner
+    from rrl_bench.report.cost import suite_costs
+    from rrl_bench.suites import load_suite
+
+    suite_file = tmp_path / "s.toml"
+    suite_file.write_text('name = "s"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\nmethods = ["random"]\n'
+                          'seeds = [0]\nconditions = ["clean"]\neval_episodes = 1\n')
+    out = executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
+    (run,) = json.loads(out.read_text())["runs"]
+    m = run["provenance"]["machine"]
+    assert m["cpu"] == runner.cpu_model() and m["cpu"] and m["cores"] == os.cpu_count() and m["torch_threads"] >= 1
+    results = json.loads(out.read_text())
+    results["provenance"]["device"] = "the collecting machine"  # a run made elsewhere keeps its own cpu
+    assert [c.device for c in suite_costs(results, tmp_path / "runs")] == [m["cpu"]]
+
+
 def test_a_sweep_added_to_a_finished_run_evaluates_without_retraining(tmp_path):
     import json
 

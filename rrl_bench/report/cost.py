@@ -129,7 +129,8 @@ def run_cost(run: dict, store_root, suite_device: str) -> RunCost:
     # DAPG family: the frozen encoder's forward per frame (its policy and NPG steps are
     # <2% of it); SAC family: what the trainer counted (updates and acting, see training_flops)
     total_flops = float(flops) * frames if flops else (prov.get("flops") or {}).get("total")
-    device = f"{prov['device']} on {suite_device}" if prov.get("device") else suite_device
+    where = (prov.get("machine") or {}).get("cpu") or suite_device  # runs from before the machine record: the suite's
+    device = f"{prov['device']} on {where}" if prov.get("device") else where
     key = group_key(run)
     return RunCost(run["run_id"], key.task, key.method, key.encoder, key.weights, key.profile, int(run["seed"]),
                    device, steps, total, phases, eval_s, cams, float(flops) if flops else None, frames,
