@@ -49,7 +49,8 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
             store.set_status(spec, "done", pid=before.get("pid"), started=before.get("started"),
                              evaluated=time.time(), error=None)
         else:
-            atomic_write_json(run_dir / "provenance.json", {**agent.provenance(), "machine": machine()})
+            # the torch device first: state policies and the SAC family do not name it, encoders do
+            atomic_write_json(run_dir / "provenance.json", {"device": device, **agent.provenance(), "machine": machine()})
             store.set_status(spec, "done", finished=time.time(), last_train_seconds=train_seconds, error=None)
     except BaseException as exc:
         store.set_status(spec, "failed" if isinstance(exc, Exception) else "interrupted",

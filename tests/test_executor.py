@@ -53,7 +53,8 @@ def test_a_run_records_the_machine_it_trained_on_and_the_cost_row_names_it(tmp_p
     assert m["cpu"] == runner.cpu_model() and m["cpu"] and m["cores"] == os.cpu_count() and m["torch_threads"] >= 1
     results = json.loads(out.read_text())
     results["provenance"]["device"] = "the collecting machine"  # a run made elsewhere keeps its own cpu
-    assert [c.device for c in suite_costs(results, tmp_path / "runs")] == [m["cpu"]]
+    assert run["provenance"]["device"] == "cpu"  # a method whose own provenance does not name its device
+    assert [c.device for c in suite_costs(results, tmp_path / "runs")] == [f"cpu on {m['cpu']}"]
 
 
 def test_a_sweep_added_to_a_finished_run_evaluates_without_retraining(tmp_path):
