@@ -47,13 +47,12 @@ def test_a_run_records_the_machine_it_trained_on_and_the_cost_row_names_it(tmp_p
     suite_file = tmp_path / "s.toml"
     suite_file.write_text('name = "s"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\nmethods = ["random"]\n'
                           'seeds = [0]\nconditions = ["clean"]\neval_episodes = 1\n')
-    out = executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
-    (run,) = json.loads(out.read_text())["runs"]
+    results = json.loads(executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False).read_text())
+    (run,) = results["runs"]
     m = run["provenance"]["machine"]
     assert m["cpu"] == runner.cpu_model() and m["cpu"] and m["cores"] == os.cpu_count() and m["torch_threads"] >= 1
-    results = json.loads(out.read_text())
-    results["provenance"]["device"] = "the collecting machine"  # a run made elsewhere keeps its own cpu
     assert run["provenance"]["device"] == "cpu"  # a method whose own provenance does not name its device
+    results["provenance"]["device"] = "the collecting machine"  # a run made elsewhere keeps its own cpu
     assert [c.device for c in suite_costs(results, tmp_path / "runs")] == [f"cpu on {m['cpu']}"]
 
 
