@@ -118,7 +118,9 @@ def test_ctrl_c_leaves_the_store_consistent_and_a_rerun_continues(ray_instance, 
     pid_files = []
 
     def interrupt_when_training():
-        deadline = time.time() + 30
+        # generous: a Ray worker can take over 30 s to start on a loaded 2-core box (seen beside a
+        # reference run); the wait ends as soon as training starts
+        deadline = time.time() + 180
         while time.time() < deadline and not pid_files:
             pid_files.extend(tmp_path.glob("_store/*/train/pid"))
             time.sleep(0.05)
@@ -134,7 +136,7 @@ def test_ctrl_c_leaves_the_store_consistent_and_a_rerun_continues(ray_instance, 
             run_suite(suite, str(tmp_path), executor="ray", progress=False)
     finally:
         signal.signal(signal.SIGINT, previous)
-    assert pid_files, "the run never started training"
+    assert pid_files, "the run never started training within 180 s"
     train_dir = pid_files[0].parent
     status = read_json(train_dir.parent / "status.json")
     assert status["state"] == "interrupted" and "KeyboardInterrupt" in status["error"]
