@@ -78,13 +78,16 @@ def test_killed_suite_resumes_without_redoing_finished_work(tmp_path):
     assert not [pid for pid in children if _alive(pid)], "processes outlived the killed driver"
     assert not (store / "resume-quick" / "results.json").exists(), "killed before the suite finished"
     first_mtime = {p: p.stat().st_mtime_ns for p in store.glob("_store/*/eval/clean.json")}
+    # a kill between a run's last evaluation file and its status write leaves it unfinished:
+    # the resume keeps the file (checked below) but still has to finish, so count done runs
+    first_done = [p for p in store.glob("_store/*/status.json") if json.loads(p.read_text())["state"] == "done"]
 
     subprocess.run(cmd, check=True, timeout=300)
     for path, mtime in first_mtime.items():
         assert path.stat().st_mtime_ns == mtime, "a finished evaluation was redone"
     resumed = json.loads((store / "resume-quick" / "results.json").read_text())
     assert len(resumed["runs"]) == 3 and all(r["status"] == "done" for r in resumed["runs"])
-    assert resumed["runs_executed"] == 3 - len(first_mtime)
+    assert resumed["runs_executed"] == 3 - len(first_done)
 
     fresh = run_suite(validate_suite(SUITE, "mem"), str(tmp_path / "fresh"), progress=False)
     fresh = json.loads(fresh.read_text())
