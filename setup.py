@@ -1,7 +1,7 @@
 """Build hook: ship the top-level suites/, distractors/ and demos/ inside the wheel.
 
 People edit those folders at the repository root; a wheel (or `pip install .`) gets a
-copy under rrl_bench/_data/, which rrl_bench.resources finds when there is no checkout.
+copy under rrl_bench/_data/, which rrl_bench.util.resources finds when there is no checkout.
 """
 import shutil
 from pathlib import Path

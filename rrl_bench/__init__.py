@@ -9,7 +9,7 @@ import os as _os
 # libgomp reads this when torch is loaded, so it is set before anything imports torch.
 _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from rrl_bench import _gl  # noqa: E402,F401  (sets MUJOCO_GL before anything imports mujoco)
+from rrl_bench.util import gl as _gl# noqa: E402,F401  (sets MUJOCO_GL before anything imports mujoco)
 
 __version__ = "0.1.0"
 

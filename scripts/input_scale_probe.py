@@ -23,10 +23,10 @@ from rrl_bench.algos.dapg.observations import ObservationPipeline
 from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.algos.dapg.trainer import PolicyAgent
 from rrl_bench.algos.features import build_feature_encoder
-from rrl_bench.envpool import Layout
-from rrl_bench.evaluate import evaluate
-from rrl_bench.methods import get_method
-from rrl_bench.profiles import PROFILES
+from rrl_bench.envs.lockstep import Layout
+from rrl_bench.run.evaluate import evaluate
+from rrl_bench.core.methods import get_method
+from rrl_bench.core.profiles import PROFILES
 from rrl_bench.tasks import get_task
 
 

@@ -20,13 +20,13 @@ import numpy as np
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from rrl_bench.agent import RunContext
+from rrl_bench.core.context import RunContext
 from rrl_bench.algos.sac import trainer as sac
 from rrl_bench.algos.sac.config import config_for
 from rrl_bench.algos.sac.obs import SacTrainEnv
-from rrl_bench.methods import get_method
-from rrl_bench.profiles import PROFILES
-from rrl_bench.store import RunSpec, RunStore, atomic_write_json
+from rrl_bench.core.methods import get_method
+from rrl_bench.core.profiles import PROFILES
+from rrl_bench.core.store import RunSpec, RunStore, atomic_write_json
 from rrl_bench.tasks import get_task, make
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 import rrl_bench
 
 PKG = Path(rrl_bench.__file__).parent
-ABOVE_ALGOS = ("rrl_bench.shared_inputs", "rrl_bench.runner", "rrl_bench.executor", "rrl_bench.ray_executor",
+ABOVE_ALGOS = ("rrl_bench.run.shared_inputs", "rrl_bench.run.runner", "rrl_bench.run.executor", "rrl_bench.run.ray_executor",
                "rrl_bench.report", "rrl_bench.cli")
 
 

@@ -1,1 +1,1 @@
-"""Learning algorithms. Each module exposes `train(ctx: RunContext) -> Agent` (see rrl_bench.agent)."""
+"""Learning algorithms. Each module exposes `train(ctx: RunContext) -> Agent` (see rrl_bench.core.context)."""

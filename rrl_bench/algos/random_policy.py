@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from rrl_bench import seeding
-from rrl_bench.agent import RunContext
+from rrl_bench.util import seeding
+from rrl_bench.core.context import RunContext
 from rrl_bench.tasks import make
 
 

@@ -45,15 +45,15 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from rrl_bench.progress import bar_disabled
+from rrl_bench.util.progress import bar_disabled
 import rrl_bench
-from rrl_bench import seeding
-from rrl_bench._proc import die_with_parent
+from rrl_bench.util import seeding
+from rrl_bench.util.procs import die_with_parent
 from rrl_bench.demos.experts import make_expert
 from rrl_bench.demos.format import FORMAT_VERSION, DemoFormatError, DemoSet, load_demos, make_episode, save_demos
 from rrl_bench.tasks import get_task
-from rrl_bench.filelock import locked
-from rrl_bench.resources import shipped_dir
+from rrl_bench.util.locks import locked
+from rrl_bench.util.resources import shipped_dir
 
 DEMO_SEED = 0  # one demo set per task, shared by every method (as the paper's 25 demos)
 GENERATOR_VERSION = 1  # bump when the rollout loop changes what is recorded

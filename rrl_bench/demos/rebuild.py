@@ -33,7 +33,7 @@ import numpy as np
 
 from tqdm import tqdm
 
-from rrl_bench.progress import bar_disabled
+from rrl_bench.util.progress import bar_disabled
 import rrl_bench
 from rrl_bench.demos.format import DemoFormatError, DemoSet, Episode, make_episode
 from rrl_bench.demos.observed_states import has_layout, states_from_observations

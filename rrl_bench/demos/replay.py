@@ -19,9 +19,9 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from rrl_bench.progress import bar_disabled
+from rrl_bench.util.progress import bar_disabled
 import rrl_bench
-from rrl_bench import seeding
+from rrl_bench.util import seeding
 from rrl_bench.demos.format import DemoSet
 
 # sim-state keys that hold a model array with one row per body / geom / site
@@ -83,7 +83,7 @@ def _last(ep, max_steps: int | None) -> int:
 
 def _render_in_workers(demos: DemoSet, condition: str, order: list[int], workers: int, render_threads,
                        batch_size: int, max_steps: int | None, progress: bool, **kwargs) -> Iterator[FrameBatch]:
-    from rrl_bench.envpool import Prefetch
+    from rrl_bench.envs.lockstep import Prefetch
 
     streams = [Prefetch(_render_here, demos, condition, episodes=order[w::workers], batch_size=batch_size,
                         max_steps=max_steps, render_threads=render_threads, depth=8, **kwargs)

@@ -19,9 +19,9 @@ import torch
 from torch import nn
 from tqdm.auto import tqdm
 
-from rrl_bench import seeding
+from rrl_bench.util import seeding
 from rrl_bench.encoders.errors import EncoderError
-from rrl_bench.progress import bar_disabled
+from rrl_bench.util.progress import bar_disabled
 
 IMAGE_SIZE = 64
 LATENT_DIM = 512

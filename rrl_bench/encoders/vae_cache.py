@@ -23,7 +23,7 @@ import torch
 import rrl_bench
 from rrl_bench.encoders import vae, vae_data
 from rrl_bench.encoders.weights import state_sha256
-from rrl_bench.filelock import locked
+from rrl_bench.util.locks import locked
 
 
 TRAIN_THREADS = 1  # fixed, so one cache key means one set of weights (see _train_entry)

@@ -14,9 +14,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
-from rrl_bench import seeding
+from rrl_bench.util import seeding
 from rrl_bench.encoders.errors import EncoderError
-from rrl_bench.progress import bar_disabled
+from rrl_bench.util.progress import bar_disabled
 
 STREAMS = ("expert", "expert+small-noise", "expert+large-noise", "random")
 ExpertEpisodes = list[tuple[int, np.ndarray]]

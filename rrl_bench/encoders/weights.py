@@ -20,7 +20,7 @@ from urllib.parse import urlparse
 
 import torch
 
-from rrl_bench import seeding
+from rrl_bench.util import seeding
 from rrl_bench.encoders.errors import EncoderError, WeightsMismatchError, WeightsMissingError
 from rrl_bench.encoders.spec import EncoderSpec
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rrl_bench import seeding
+from rrl_bench.util import seeding
 
 DEFAULT_CONDITIONS = ("clean", "light-position", "light-direction", "object-color", "random-object", "all-visual",
                       "camera-pose", "texture")

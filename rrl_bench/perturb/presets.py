@@ -25,7 +25,7 @@ from pathlib import Path
 
 from rrl_bench.perturb.kinds import KINDS
 from rrl_bench.perturb.params import Params, PresetError
-from rrl_bench.resources import shipped_dir, user_dirs
+from rrl_bench.util.resources import shipped_dir, user_dirs
 
 SEVERITIES = ("easy", "medium", "hard")
 DEFAULT_SEVERITY = "medium"

@@ -79,7 +79,7 @@ def group_key(run: dict) -> GroupKey:
 
 
 def _registry_encoder(method: str) -> str | None:
-    from rrl_bench.methods import METHODS
+    from rrl_bench.core.methods import METHODS
 
     spec = METHODS.get(method)
     return spec.encoder if spec else None

@@ -103,7 +103,7 @@ def _cameras(task: str) -> int:
 
 
 def _needs_pixels(method: str) -> bool:
-    from rrl_bench.methods import METHODS
+    from rrl_bench.core.methods import METHODS
 
     spec = METHODS.get(method)
     return bool(spec and spec.needs_pixels)

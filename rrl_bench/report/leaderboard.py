@@ -31,7 +31,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from rrl_bench.filelock import locked
+from rrl_bench.util.locks import locked
 
 LEADERBOARD_COLUMNS = ("suite", "task", "method", "encoder", "weights", "condition", "metric", "mean", "ci_low",
                        "ci_high", "n_seeds", "env_steps", "compute", "code_version", "date", "source")
@@ -160,7 +160,7 @@ def _replace(path: Path, text: str) -> None:
 # -- rows from a report -----------------------------------------------------------------------
 def _official_row(score: dict) -> str | None:
     """Why a score row is unofficial, or None."""
-    from rrl_bench.profiles import PROFILES
+    from rrl_bench.core.profiles import PROFILES
 
     p = PROFILES.get(score["profile"])
     if p is None or not p.official:

@@ -26,7 +26,7 @@ def _slug(text: str) -> str:
 
 
 def _candidates(results: dict) -> list[dict]:
-    from rrl_bench.methods import METHODS
+    from rrl_bench.core.methods import METHODS
     from rrl_bench.saliency.policy import DAPG_FAMILY
 
     best: dict[tuple[str, str], dict] = {}

@@ -16,7 +16,7 @@ SCHEMA = 1
 
 def unofficial_reasons(results: dict) -> list[str]:
     """Why these numbers must not pass as results; [] when they may."""
-    from rrl_bench.profiles import PROFILES
+    from rrl_bench.core.profiles import PROFILES
 
     reasons = []
     for prof in sorted({r["profile"] for r in results["runs"]} | set(results.get("profiles") or [results["profile"]])):

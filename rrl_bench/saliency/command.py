@@ -17,14 +17,14 @@ import numpy as np
 import torch
 
 from rrl_bench.encoders.preprocess import preprocess
-from rrl_bench.evaluate import eval_seeds
+from rrl_bench.run.evaluate import eval_seeds
 from rrl_bench.perturb import get_condition
 from rrl_bench.saliency import frames as F
 from rrl_bench.saliency.attribution import grad_cam, guided_backprop, magnitude, prepare_for_guided_backprop
 from rrl_bench.saliency.figure import write_frame
 from rrl_bench.saliency.masks import object_mass
 from rrl_bench.saliency.models import GRADCAM_LAYERS, gradcam_layer, imagenet_classifier
-from rrl_bench.store import atomic_write_json
+from rrl_bench.core.store import atomic_write_json
 from rrl_bench.tasks import get_task
 from rrl_bench.tasks.env import DEFAULT_SHADOW_SIZE
 
@@ -218,7 +218,7 @@ def run(cfg: SaliencyConfig, progress=lambda msg: None) -> dict:
         "encoder": encoder.describe(), "weights": weights, "gradcam_layer": GRADCAM_LAYERS[encoder.name],
         "targets": targets, "image_size": size, "shadow_size": shadow,
         "frames": {"seeds": seeds, "steps": list(cfg.steps), "actions": "zero (every actuator at mid-range)",
-                   "seed_source": "rrl_bench.evaluate.eval_seeds"},
+                   "seed_source": "rrl_bench.run.evaluate.eval_seeds"},
         "mass": "share of each map's mass on object or robot pixels (MuJoCo segmentation), mean over frames; "
                 "Grad-CAM after ReLU, guided backprop as |gradient| summed over colour channels; frames whose map is "
                 "zero everywhere are left out of the mean (per_condition.*.zero_maps counts them)",

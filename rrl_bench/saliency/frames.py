@@ -1,7 +1,7 @@
 """The frames the maps are computed on: the evaluation seeds, a short zero-action rollout.
 
 Every condition replays the same episodes: reset with the evaluation seeds (the ones every
-method is scored on, rrl_bench.evaluate.eval_seeds), then zero actions (for Adroit the
+method is scored on, rrl_bench.run.evaluate.eval_seeds), then zero actions (for Adroit the
 middle of every actuator's range). Visual conditions never change physics, so frame k of
 episode i shows the same robot and object state under every condition; only the lights,
 colours and injected objects differ. Each frame comes with its segmentation masks.

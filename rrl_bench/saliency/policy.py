@@ -24,9 +24,9 @@ import torch
 from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.algos.features import build_feature_encoder
 from rrl_bench.encoders import FrozenEncoder
-from rrl_bench.methods import get_method
-from rrl_bench.profiles import PROFILES
-from rrl_bench.store import RunSpec
+from rrl_bench.core.methods import get_method
+from rrl_bench.core.profiles import PROFILES
+from rrl_bench.core.store import RunSpec
 
 DAPG_FAMILY = ("dapg", "npg", "bc")
 

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from rrl_bench import seeding
+from rrl_bench.util import seeding
 from rrl_bench.perturb import Condition
 from rrl_bench.tasks.spec import TaskSpec
 

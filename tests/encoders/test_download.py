@@ -5,12 +5,12 @@ import pytest
 import torch
 from click.testing import CliRunner
 
-from rrl_bench import preflight
+from rrl_bench.run import preflight
 from rrl_bench.cli import main
 from rrl_bench.encoders import ENCODERS, EncoderError, WeightsMissingError
 from rrl_bench.encoders import weights as W
-from rrl_bench.executor import expand
-from rrl_bench.suites import load_suite, validate_suite
+from rrl_bench.run.executor import expand
+from rrl_bench.run.suites import load_suite, validate_suite
 
 URL = "https://download.pytorch.org/models/resnet34-b627a593.pth"
 SUITE = """name = "needs-resnet34"
@@ -25,12 +25,12 @@ conditions = ["clean"]
 @pytest.fixture
 def no_work(monkeypatch):
     """The suite must never start: run_suite fails the test if it is reached."""
-    import rrl_bench.executor
+    import rrl_bench.run.executor
 
     def refuse(*args, **kwargs):
         raise AssertionError("work started")
 
-    monkeypatch.setattr(rrl_bench.executor, "run_suite", refuse)
+    monkeypatch.setattr(rrl_bench.run.executor, "run_suite", refuse)
 
 
 def _run(tmp_path, *args, env=None):

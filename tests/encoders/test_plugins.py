@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from rrl_bench.encoders import PluginError, UnknownEncoderError, build_encoder, describe_all
-from rrl_bench.encoders.bench import command as bench
+from rrl_bench.bench.encoders import command as bench
 from rrl_bench.encoders.plugins import ENTRY_POINT_GROUP
 
 PLUGIN = textwrap.dedent('''

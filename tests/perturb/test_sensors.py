@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rrl_bench import seeding
+from rrl_bench.util import seeding
 from rrl_bench.perturb.sensors import joint_ranges, proprio_joints
 
 from .conftest import build

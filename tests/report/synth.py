@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rrl_bench.store import RunSpec
+from rrl_bench.core.store import RunSpec
 
 VISUAL_DROP = {"RRL": 0.05, "FERM": 0.3, "DAPG(State)": 0.0, "RRL(VAE)": 0.2, "RRL(EfficientNet-Lite0)": 0.05,
                "NPG(State)": 0.0}
@@ -72,7 +72,7 @@ def make_suite(root, *, suite: str = "synth", profile: str = "quick", tasks=("ad
     prov: {method: extra provenance, e.g. flops_per_image}.
     """
     base, drop = {**BASE, **(base or {})}, {**VISUAL_DROP, **(drop or {})}
-    from rrl_bench.methods import METHODS
+    from rrl_bench.core.methods import METHODS
 
     root = Path(root)
     rng = np.random.default_rng(seed)

@@ -3,7 +3,7 @@ import json
 from pathlib import Path
 
 from rrl_bench.report.compare import load_scores
-from rrl_bench.suites import load_suite
+from rrl_bench.run.suites import load_suite
 
 BASELINE = Path(__file__).resolve().parents[2] / "reports" / "baselines" / "smoke.json"
 

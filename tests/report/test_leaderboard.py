@@ -132,7 +132,7 @@ def test_committed_leaderboard_holds_the_paper_rows():
 @pytest.fixture
 def cpu_profile(monkeypatch):
     """The `cpu` profile (official); a stand-in where this checkout's profiles do not have it yet."""
-    from rrl_bench.profiles import PROFILES, Profile
+    from rrl_bench.core.profiles import PROFILES, Profile
 
     if "cpu" not in PROFILES:
         monkeypatch.setitem(PROFILES, "cpu", Profile("cpu", "stand-in", 25, 128, None, True, 0))
@@ -163,7 +163,7 @@ def test_joined_reference_rows_are_official_and_show_beside_the_papers(cpu_profi
 
 
 def test_an_official_profile_the_leaderboard_does_not_know_by_name_is_accepted(monkeypatch, tmp_path):
-    from rrl_bench.profiles import PROFILES, Profile
+    from rrl_bench.core.profiles import PROFILES, Profile
 
     monkeypatch.setitem(PROFILES, "lab-2026", Profile("lab-2026", "a lab's own budget", 10, 128, None, True, 0))
     results = make_suite(tmp_path / "s", profile="lab-2026", tasks=("adroit/door",), methods=("RRL",), seeds=(0,))

@@ -1,7 +1,7 @@
 """The suite file's `saliency` field: defaults, overrides, one-line errors, carried into describe()."""
 import pytest
 
-from rrl_bench.suites import SuiteError, validate_suite
+from rrl_bench.run.suites import SuiteError, validate_suite
 
 BASE = dict(name="x", profile="smoke", tasks=["adroit/door"], methods=["random"], seeds=[0], conditions=["clean"])
 

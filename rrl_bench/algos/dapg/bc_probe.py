@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 import rrl_bench
-from rrl_bench import seeding
+from rrl_bench.util import seeding
 from rrl_bench.algos.dapg.bc import behaviour_clone
 from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.demos.format import DemoSet

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from rrl_bench.methods import MethodSpec
+from rrl_bench.core.methods import MethodSpec
 
 
 class ObservationPipeline:

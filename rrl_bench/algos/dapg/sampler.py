@@ -1,6 +1,6 @@
 """Lockstep sampler: N envs step together; one batched encode and one policy call per step.
 
-Envs live in the driver or in worker processes (`rrl_bench.envpool`). Every step, each
+Envs live in the driver or in worker processes (`rrl_bench.envs.lockstep`). Every step, each
 env steps and renders once; the driver stacks all observations, encodes all frames in
 one call, drops the frames and feeds the policy one batch. Reset seeds and action noise
 come from streams named by (seed, iteration, trajectory index), so the result depends on
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rrl_bench import seeding
-from rrl_bench.envpool import EnvWorkerError, Layout, pool_for, run_chunks  # noqa: F401 (EnvWorkerError: API)
+from rrl_bench.util import seeding
+from rrl_bench.envs.lockstep import EnvWorkerError, Layout, pool_for, run_chunks  # noqa: F401 (EnvWorkerError: API)
 
 
 @dataclass

@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 import torch
 
-from rrl_bench.agent import RunContext
+from rrl_bench.core.context import RunContext
 from rrl_bench.algos.dapg.baseline import ValueBaseline
 from rrl_bench.algos.dapg.bc import behaviour_clone
 from rrl_bench.algos.dapg.gae import discount_cumsum, gae
@@ -30,8 +30,8 @@ from rrl_bench.algos.dapg.npg import npg_step, surrogate_gradient
 from rrl_bench.algos.dapg.observations import ObservationPipeline
 from rrl_bench.algos.features import build_feature_encoder
 from rrl_bench.algos.dapg.sampler import LockstepSampler
-from rrl_bench.envpool import choose_layout
-from rrl_bench.evaluate import episode_success
+from rrl_bench.envs.lockstep import choose_layout
+from rrl_bench.run.evaluate import episode_success
 
 
 @dataclass(frozen=True)

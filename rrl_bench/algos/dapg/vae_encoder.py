@@ -4,11 +4,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from rrl_bench import seeding
-from rrl_bench.agent import RunContext
+from rrl_bench.util import seeding
+from rrl_bench.core.context import RunContext
 from rrl_bench.encoders.vae import VAETrainConfig
-from rrl_bench.profiles import Profile
-from rrl_bench.store import RunStore
+from rrl_bench.core.profiles import Profile
+from rrl_bench.core.store import RunStore
 from rrl_bench.tasks.spec import TaskSpec
 
 # The paper: 1M images, 10 epochs. Smaller profiles shrink the data set, not the recipe.

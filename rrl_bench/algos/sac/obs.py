@@ -24,7 +24,7 @@ import torch
 import torch.nn.functional as F
 from gymnasium import spaces
 
-from rrl_bench import seeding
+from rrl_bench.util import seeding
 
 STACK_KEYS = ("pixels", "features")
 VECTOR_KEYS = ("proprio", "state")

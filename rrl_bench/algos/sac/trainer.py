@@ -33,7 +33,7 @@ from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from rrl_bench.agent import RunContext, cpu_threads
+from rrl_bench.core.context import RunContext, cpu_threads
 from rrl_bench.algos.sac import demos as sac_demos
 from rrl_bench.algos.sac.buffer import FrameReplayBuffer
 from rrl_bench.algos.sac.checkpoint import Checkpointer
@@ -41,7 +41,7 @@ from rrl_bench.algos.sac.config import SacConfig, config_for
 from rrl_bench.algos.sac.learner import RadSAC
 from rrl_bench.algos.sac.obs import ObservationView, SacTrainEnv
 from rrl_bench.algos.sac.policies import PixelExtractor, RadPolicy, VectorExtractor
-from rrl_bench.evaluate import episode_success
+from rrl_bench.run.evaluate import episode_success
 from rrl_bench.tasks import make
 
 VARIANTS = ("ferm", "rad", "fixed-rad", "features", "state")
@@ -128,7 +128,7 @@ def fixed_rad_weights(ctx: RunContext) -> tuple[dict | None, dict]:
         if not path.is_file():
             raise FileNotFoundError(f"Fixed RAD Encoder: encoder weights file {path} does not exist")
         return torch.load(path, weights_only=True), {"weights": "file", "source": str(path)}
-    from rrl_bench.methods import get_method
+    from rrl_bench.core.methods import get_method
     from rrl_bench.tasks import get_task
 
     task_id, method_id = FIXED_RAD_SOURCE

@@ -6,14 +6,14 @@ import signal
 import numpy as np
 import pytest
 
-from rrl_bench import envpool
+from rrl_bench.envs import lockstep as envpool
 from rrl_bench.algos.dapg.observations import ObservationPipeline
 from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.algos.dapg.sampler import LockstepSampler
 from rrl_bench.algos.dapg.trainer import probe_obs_dim
 from rrl_bench.algos.features import build_feature_encoder
-from rrl_bench.envpool import EnvWorkerError, Layout
-from rrl_bench.methods import MethodSpec
+from rrl_bench.envs.lockstep import EnvWorkerError, Layout
+from rrl_bench.core.methods import MethodSpec
 
 TASK = "adroit/door"
 KWARGS = dict(task_id=TASK, image_size=32, shadow_size=0, horizon=4)
@@ -136,8 +136,8 @@ def test_demo_replay_in_workers_gives_the_same_batches_in_order():
 
 def test_evaluation_in_the_overlapped_layout_scores_the_same(pipeline):
     from rrl_bench.algos.dapg.trainer import PolicyAgent
-    from rrl_bench.evaluate import evaluate
-    from rrl_bench.profiles import PROFILES
+    from rrl_bench.run.evaluate import evaluate
+    from rrl_bench.core.profiles import PROFILES
     from rrl_bench.tasks import get_task
 
     policy = GaussianMLP(probe_obs_dim(KWARGS, pipeline), 28, (8, 8), seed=1)

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import torch
 
-from rrl_bench.agent import RunContext
+from rrl_bench.core.context import RunContext
 from rrl_bench.algos.dapg import trainer as dapg
-from rrl_bench.methods import get_method
-from rrl_bench.profiles import PROFILES
-from rrl_bench.store import RunSpec
+from rrl_bench.core.methods import get_method
+from rrl_bench.core.profiles import PROFILES
+from rrl_bench.core.store import RunSpec
 from rrl_bench.tasks import get_task
 
 TIMING = {"simulate_s", "render_s", "encode_s", "policy_s", "update_s", "iteration_s"}

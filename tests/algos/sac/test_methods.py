@@ -10,7 +10,7 @@ import torch
 from gymnasium import spaces
 
 import rrl_bench
-from rrl_bench.agent import RunContext
+from rrl_bench.core.context import RunContext
 from rrl_bench.algos.sac import trainer as sac
 from rrl_bench.algos.sac.buffer import FrameReplayBuffer
 from rrl_bench.algos.sac.checkpoint import Checkpointer
@@ -20,10 +20,10 @@ from rrl_bench.algos.sac.obs import ObservationView, resize_frames
 from rrl_bench.demos.format import DemoSet
 from rrl_bench.demos.generate import rollout
 from rrl_bench.demos.replay import render_demos
-from rrl_bench.evaluate import evaluate
-from rrl_bench.methods import get_method
-from rrl_bench.profiles import PROFILES
-from rrl_bench.store import RunSpec, RunStore
+from rrl_bench.run.evaluate import evaluate
+from rrl_bench.core.methods import get_method
+from rrl_bench.core.profiles import PROFILES
+from rrl_bench.core.store import RunSpec, RunStore
 from rrl_bench.tasks import get_task
 
 SMOKE = PROFILES["smoke"]
@@ -120,7 +120,7 @@ def test_frame_stacks_of_interleaved_episode_batches_stay_apart(tmp_path):
     so the scores and every episode equal the simple layout's."""
     from dataclasses import replace
 
-    from rrl_bench.envpool import Layout
+    from rrl_bench.envs.lockstep import Layout
 
     ctx = _ctx(tmp_path, "adroit/door", "FERM")
     agent = sac.train(ctx)

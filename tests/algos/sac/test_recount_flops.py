@@ -5,11 +5,11 @@ import json
 
 import pytest
 
-from rrl_bench.agent import RunContext
+from rrl_bench.core.context import RunContext
 from rrl_bench.algos.sac import trainer as sac
-from rrl_bench.methods import get_method
-from rrl_bench.profiles import PROFILES
-from rrl_bench.store import RunSpec, RunStore
+from rrl_bench.core.methods import get_method
+from rrl_bench.core.profiles import PROFILES
+from rrl_bench.core.store import RunSpec, RunStore
 from rrl_bench.tasks import get_task
 
 

@@ -1,0 +1,1 @@
+"""Benchmark commands (`rrl-bench bench ...`): render, encoders, sampler, GPU, SAC, perturbations."""

@@ -1,0 +1,80 @@
+"""What a trainer hands back, and what it is handed.
+
+An Agent maps a batch of observation dicts to a batch of deterministic actions; the
+evaluator steps several envs in lockstep and calls the act function once per step for all
+of them. An agent whose actions depend on more than the current input (the SAC family's
+frame stacks, a seeded random stream) offers `episodes(seeds)` instead of `act`: a fresh act
+function per batch of episodes, so batches may interleave (the overlapped sampler layout).
+"""
+from __future__ import annotations
+
+import csv
+import io
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Protocol
+
+import numpy as np
+
+from rrl_bench.core.methods import MethodSpec
+from rrl_bench.core.profiles import Profile
+from rrl_bench.core.store import RunSpec, RunStore, atomic_write_text
+from rrl_bench.tasks.spec import TaskSpec
+
+
+class Agent(Protocol):
+    needs_pixels: bool
+
+    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """obs: each key stacked over envs (axis 0). Returns (n_envs, action_dim), deterministic.
+        (Or `episodes(seeds) -> act`, for agents with per-episode state: see above.)"""
+
+    def provenance(self) -> dict:
+        """Encoder weights identity and anything else a result must record."""
+
+
+ProgressFn = Callable[[str, int, int], None]  # (phase, done, total)
+
+
+@dataclass
+class RunContext:
+    spec: RunSpec
+    method: MethodSpec
+    task: TaskSpec
+    profile: Profile
+    run_dir: Path
+    device: str = "cpu"
+    progress: ProgressFn = field(default=lambda phase, done, total: None)
+
+    @property
+    def store(self) -> RunStore:
+        """The run store, for the inputs runs share (store.demos_dir, store.vae_dir)."""
+        return RunStore.of_run_dir(self.run_dir)
+
+    @property
+    def train_dir(self) -> Path:
+        path = self.run_dir / "train"
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def write_curve(self, rows: list[dict]) -> None:
+        """Rewrite the learning curve atomically (rows are small: one per iteration)."""
+        if not rows:
+            return
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+        atomic_write_text(self.train_dir / "curve.csv", buf.getvalue())
+
+    def read_curve(self) -> list[dict]:
+        path = self.train_dir / "curve.csv"
+        if not path.exists():
+            return []
+        with open(path, newline="") as f:
+            return list(csv.DictReader(f))
+
+
+def cpu_threads() -> int:
+    return int(os.environ.get("RRL_BENCH_THREADS", "0")) or max(1, (os.cpu_count() or 1))

@@ -1,0 +1,1 @@
+"""The run layer: suite files, one run (train, evaluate), executors, shared inputs, preflight, evaluation."""

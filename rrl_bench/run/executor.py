@@ -1,0 +1,211 @@
+"""Run a suite: expand the grid, skip finished runs, run the rest, join results.json.
+
+The local executor runs in-process with --workers 1 and in a spawn process pool
+otherwise; the Ray executor (rrl_bench.run.ray_executor) reuses the same run_one.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import platform
+import queue
+import subprocess
+import sys
+import threading
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing.managers import SyncManager
+from pathlib import Path
+
+from tqdm import tqdm
+
+import rrl_bench
+from rrl_bench.util.procs import die_with_parent, worker_init
+from rrl_bench.core.methods import get_method
+from rrl_bench.util.progress import on_terminal
+from rrl_bench.run.runner import collect, run_one
+from rrl_bench.run.shared_inputs import prepare
+from rrl_bench.core.store import RunSpec, RunStore, atomic_write_json
+from rrl_bench.run.suites import Suite
+
+
+def expand(suite: Suite, encoder_weights: str) -> list[RunSpec]:
+    from rrl_bench.encoders.weights import weights_for  # "resnet34=random": per-encoder choices
+
+    specs = []
+    for task in suite.tasks:
+        for method in suite.methods:
+            encoder = get_method(method).encoder
+            weights = weights_for(encoder_weights, encoder) if encoder else "none"
+            for seed in suite.seeds:
+                specs.append(RunSpec(task, method, seed, suite.profile, weights, rrl_bench.__version__))
+    return specs
+
+
+class ProgressBoard:
+    """An overall bar plus one bar per active run, fed by (label, phase, done, total) messages.
+
+    Bars on a terminal only; written to a file or a CI log, it prints one line per finished run.
+    """
+
+    def __init__(self, total_runs: int, enabled: bool = True):
+        self.lines = enabled and not on_terminal()
+        self.enabled = enabled and not self.lines
+        self.total, self.finished, self.start = total_runs, 0, time.perf_counter()
+        self.overall = tqdm(total=total_runs, desc="suite", unit="run", position=0, disable=not self.enabled)
+        self.bars: dict[str, tqdm] = {}
+
+    def update(self, label: str, phase: str, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        bar = self.bars.get(label)
+        if bar is None:
+            bar = self.bars[label] = tqdm(total=total, desc=label, position=len(self.bars) + 1, leave=False)
+        bar.set_postfix_str(phase, refresh=False)
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    def finish(self, label: str) -> None:
+        self.finished += 1
+        if self.lines:
+            print(f"[{self.finished}/{self.total}] {label} finished ({time.perf_counter() - self.start:.0f} s into "
+                  "the suite)", file=sys.stderr, flush=True)
+        bar = self.bars.pop(label, None)
+        if bar is not None:
+            bar.close()
+        self.overall.update(1)
+
+    def close(self) -> None:
+        for bar in self.bars.values():
+            bar.close()
+        self.overall.close()
+
+
+def _queue_progress(q):
+    return lambda label, phase, done, total: q.put((label, phase, done, total))
+
+
+def _pool_run(spec, conditions, episodes, root, q, threads):
+    os.environ.setdefault("RRL_BENCH_THREADS", str(threads))  # workers share the cores, not oversubscribe them
+    try:
+        return run_one(spec, conditions, episodes, root, progress=_queue_progress(q))
+    except KeyboardInterrupt:  # Ctrl-C, or the driver died: run_one marked the run interrupted
+        os._exit(130)  # leave now; a pool worker would otherwise go on to the next queued run
+
+
+def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, board: ProgressBoard) -> dict[str, str]:
+    """Run specs; returns {run_id: error} for runs that failed (the rest of the suite still runs)."""
+    failures = {}
+    args = (list(suite.conditions), suite.eval_episodes, str(store.root))
+    if workers <= 1:
+        for spec in todo:
+            try:
+                run_one(spec, *args, progress=board.update)
+            except Exception as exc:
+                failures[spec.run_id] = f"{type(exc).__name__}: {exc}"
+            board.finish(spec.label)
+        return failures
+    ctx = mp.get_context("spawn")  # fork would share GL contexts and torch threads
+    manager = SyncManager(ctx=ctx)
+    manager.start(die_with_parent, (os.getpid(),))
+    with manager:
+        q = manager.Queue()
+        stop = threading.Event()
+
+        def pump():
+            while not stop.is_set():
+                try:
+                    board.update(*q.get(timeout=0.2))
+                except queue.Empty:
+                    pass
+
+        thread = threading.Thread(target=pump, daemon=True)
+        thread.start()
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_init,
+                                 initargs=(os.getpid(),)) as pool:
+            threads = max(1, (os.cpu_count() or 1) // workers)
+            futures = {pool.submit(_pool_run, spec, *args, q, threads): spec for spec in todo}
+            try:
+                for fut in as_completed(futures):
+                    spec = futures[fut]
+                    try:
+                        fut.result()
+                    except Exception as exc:
+                        failures[spec.run_id] = f"{type(exc).__name__}: {exc}"
+                    board.finish(spec.label)
+            except KeyboardInterrupt:
+                pool.shutdown(wait=False, cancel_futures=True)  # start no queued run
+                raise
+        stop.set()
+        thread.join()
+    return failures
+
+
+def provenance() -> dict:
+    import mujoco
+    import numpy
+    import torch
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                                cwd=Path(__file__).parent, timeout=5).stdout.strip() or None
+    except (OSError, subprocess.TimeoutExpired):
+        commit = None
+    return {"code_version": rrl_bench.__version__, "git_commit": commit, "python": platform.python_version(),
+            "mujoco": mujoco.__version__, "torch": torch.__version__, "numpy": numpy.__version__,
+            "device": platform.processor() or platform.machine(), "host": platform.node()}
+
+
+def parse_workers(value: str | int) -> int:
+    """--workers: a positive count, or "auto" (one per core, at most one per 2 GiB of memory)."""
+    if str(value).strip().lower() == "auto":
+        cores = os.cpu_count() or 1
+        try:
+            mem_gib = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2 ** 30
+        except (ValueError, OSError):
+            mem_gib = 2.0 * cores
+        return max(1, min(cores, int(mem_gib // 2)))
+    try:
+        n = int(value)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ValueError(f"--workers must be a positive integer or auto, got {value!r}")
+    return n
+
+
+def run_suite(suite: Suite, store_root: str = "runs", workers: int = 1, encoder_weights: str = "imagenet",
+              executor: str = "local", progress: bool = True, collect_only: bool = False, **executor_options) -> Path:
+    """Run what is not done yet (nothing with collect_only) and write the suite's results.json."""
+    store = RunStore(store_root)
+    specs = expand(suite, encoder_weights)
+    conditions = list(suite.conditions)
+    todo = [] if collect_only else [s for s in specs if not store.is_done(s, conditions)]
+    board = ProgressBoard(len(specs), enabled=progress)
+    board.overall.update(len(specs) - len(todo))
+    workers = max(1, min(parse_workers(workers), len(todo)))
+    t0 = time.time()
+    try:
+        prepare(todo, store.root, workers=workers, progress=progress)  # once, before runs fan out
+        if executor == "local":
+            failures = run_local(todo, suite, store, workers, board)
+        elif executor == "ray":
+            from rrl_bench.run.ray_executor import run_ray
+
+            failures = run_ray(todo, suite, store, board, **executor_options)
+        else:
+            raise ValueError(f"unknown executor {executor!r} (allowed: local, ray)")
+    finally:
+        board.close()
+    results = {
+        "suite": suite.name, "suite_id": suite.suite_id, "profile": suite.profile,
+        "conditions": conditions, "eval_episodes": suite.eval_episodes, "encoder_weights": encoder_weights,
+        "provenance": provenance(), "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "wall_seconds": time.time() - t0, "runs_executed": len(todo),
+        "failures": failures, "runs": [collect(store, s, conditions) for s in specs],
+        **({"saliency": suite.saliency} if suite.saliency else {}),  # the report draws attention maps
+    }
+    out = store.suite_dir(suite.suite_id) / "results.json"
+    atomic_write_json(out, results)
+    return out

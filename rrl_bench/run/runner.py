@@ -1,0 +1,97 @@
+"""One run, top to bottom: train (or resume), evaluate each condition, record costs.
+
+Called in-process, from a process pool worker, or from a Ray task; all three write the
+same files in the run store.
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+import traceback
+
+from rrl_bench.core.context import RunContext
+from rrl_bench.run.evaluate import evaluate, score
+from rrl_bench.core.methods import get_method
+from rrl_bench.core.profiles import PROFILES
+from rrl_bench.core.store import RunSpec, RunStore, atomic_write_json, read_json
+from rrl_bench.tasks import get_task
+
+
+def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root: str,
+            progress=None, device: str = "cpu") -> dict:
+    """Train and evaluate one run; returns its result record. Finished parts are reused."""
+    progress = progress or (lambda label, phase, done, total: None)
+    if os.environ.get("RRL_BENCH_THREADS"):  # set by the Ray executor to the run's CPUs
+        import torch
+
+        torch.set_num_threads(int(os.environ["RRL_BENCH_THREADS"]))
+    store = RunStore(store_root)
+    before = store.status(spec)  # a finished run keeps its training record; new conditions only add evaluations
+    was_done = before.get("state") == "done" and (store.run_dir(spec) / "provenance.json").exists()
+    run_dir = store.begin(spec)
+    method, task, profile = get_method(spec.method), get_task(spec.task), PROFILES[spec.profile]
+    ctx = RunContext(spec, method, task, profile, run_dir, device=device,
+                     progress=lambda phase, done, total: progress(spec.label, phase, done, total))
+    try:
+        t0 = time.perf_counter()
+        agent = method.trainer()(ctx)  # trainers resume from their own checkpoints
+        train_seconds = time.perf_counter() - t0
+        for condition in conditions:
+            path = store.eval_path(spec, condition)
+            if path.exists():
+                continue
+            summary = evaluate(agent, task, condition, eval_episodes, profile,
+                               progress=lambda d, n, c=condition: progress(spec.label, f"eval {c}", d, n))
+            atomic_write_json(path, summary)
+        if was_done:  # loaded, not trained: the training's provenance and times stand
+            store.set_status(spec, "done", pid=before.get("pid"), started=before.get("started"),
+                             evaluated=time.time(), error=None)
+        else:
+            # the torch device first: state policies and the SAC family do not name it, encoders do
+            atomic_write_json(run_dir / "provenance.json", {"device": device, **agent.provenance(), "machine": machine()})
+            store.set_status(spec, "done", finished=time.time(), last_train_seconds=train_seconds, error=None)
+    except BaseException as exc:
+        store.set_status(spec, "failed" if isinstance(exc, Exception) else "interrupted",
+                         error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=8))
+        raise
+    return collect(store, spec, conditions)
+
+
+def machine() -> dict:
+    """The machine a run trained on: its seconds depend on it (and, across CPUs, the last bits
+    of its floats), and a suite made in pieces has runs from several."""
+    import torch
+
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "torch_threads": torch.get_num_threads(),
+            "host": platform.node()}
+
+
+def cpu_model() -> str:
+    """The CPU's model name (Linux /proc/cpuinfo), else what platform knows."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def collect(store: RunStore, spec: RunSpec, conditions: list[str]) -> dict:
+    """The result record of a run, from what is on disk."""
+    run_dir = store.run_dir(spec)
+    record = {"run_id": spec.run_id, **json.loads(spec.canonical()), "status": store.status(spec).get("state"),
+              "conditions": {}}
+    prov = run_dir / "provenance.json"
+    record["provenance"] = read_json(prov) if prov.exists() else {}
+    curve = run_dir / "train" / "curve.csv"
+    record["curve"] = str(curve.relative_to(store.root)) if curve.exists() else None
+    for c in conditions:
+        path = store.eval_path(spec, c)
+        if path.exists():
+            summary = read_json(path)
+            record["conditions"][c] = {"score": score(summary), **summary}
+    return record

@@ -1,0 +1,85 @@
+import os
+
+import pytest
+
+from rrl_bench.run.executor import parse_workers
+
+
+def test_workers_auto_is_one_per_core_at_most():
+    n = parse_workers("auto")
+    assert 1 <= n <= (os.cpu_count() or 1)
+    assert parse_workers("3") == 3 and parse_workers(2) == 2
+
+
+@pytest.mark.parametrize("bad", ["0", "-1", "two", ""])
+def test_workers_rejects_what_is_not_a_positive_count(bad):
+    with pytest.raises(ValueError, match="--workers"):
+        parse_workers(bad)
+
+
+def test_collect_only_writes_results_from_the_store_and_trains_nothing(tmp_path, monkeypatch):
+    import json
+
+    from rrl_bench.run import executor
+    from rrl_bench.run.suites import load_suite
+
+    suite_file = tmp_path / "s.toml"
+    suite_file.write_text('name = "s"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\nmethods = ["random"]\n'
+                          'seeds = [0, 1]\nconditions = ["clean"]\n')
+    suite = load_suite(str(suite_file))
+    executor.run_suite(suite, tmp_path / "runs", progress=False)  # both runs done
+    monkeypatch.setattr(executor, "run_one", lambda *a, **k: pytest.fail("collect-only trained a run"))
+    wider = tmp_path / "w.toml"
+    wider.write_text(suite_file.read_text().replace("seeds = [0, 1]", "seeds = [0, 1, 2]"))
+    out = executor.run_suite(load_suite(str(wider)), tmp_path / "runs", progress=False, collect_only=True)
+    runs = json.loads(out.read_text())["runs"]
+    assert [r["status"] for r in runs] == ["done", "done", "new"] and json.loads(out.read_text())["runs_executed"] == 0
+
+
+def test_a_run_records_the_machine_it_trained_on_and_the_cost_row_names_it(tmp_path):
+    import json
+    import os
+
+    from rrl_bench.run import executor, runner
+    from rrl_bench.report.cost import suite_costs
+    from rrl_bench.run.suites import load_suite
+
+    suite_file = tmp_path / "s.toml"
+    suite_file.write_text('name = "s"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\nmethods = ["random"]\n'
+                          'seeds = [0]\nconditions = ["clean"]\neval_episodes = 1\n')
+    results = json.loads(executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False).read_text())
+    (run,) = results["runs"]
+    m = run["provenance"]["machine"]
+    assert m["cpu"] == runner.cpu_model() and m["cpu"] and m["cores"] == os.cpu_count() and m["torch_threads"] >= 1
+    assert run["provenance"]["device"] == "cpu"  # a method whose own provenance does not name its device
+    results["provenance"]["device"] = "the collecting machine"  # a run made elsewhere keeps its own cpu
+    assert [c.device for c in suite_costs(results, tmp_path / "runs")] == [f"cpu on {m['cpu']}"]
+
+
+def test_a_sweep_added_to_a_finished_run_evaluates_without_retraining(tmp_path):
+    import json
+
+    from rrl_bench.run import executor
+    from rrl_bench.run.suites import load_suite
+
+    suite_file = tmp_path / "s.toml"
+    suite_file.write_text('name = "s"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\nmethods = ["DAPG(State)"]\n'
+                          'seeds = [0]\nconditions = ["clean"]\neval_episodes = 2\n')
+    executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
+    (run_dir,) = (tmp_path / "runs" / "_store").iterdir()
+    kept = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in (run_dir / "train" / "final.pt", run_dir / "eval" / "clean.json",
+                                                                  run_dir / "provenance.json")}
+    trained = json.loads((run_dir / "status.json").read_text())
+    suite_file.write_text(suite_file.read_text() + 'sweep = {factor = "sensor-noise", levels = [0, 0.5, 1]}\n')
+    out = executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
+    for p, (mtime, data) in kept.items():  # training, its provenance and the clean evaluation reused, untouched
+        assert p.stat().st_mtime_ns == mtime and p.read_bytes() == data, p.name
+    status = json.loads((run_dir / "status.json").read_text())  # the training's times stand
+    assert {k: status[k] for k in ("started", "finished", "last_train_seconds")} == {
+        k: trained[k] for k in ("started", "finished", "last_train_seconds")} and status["evaluated"] > trained["finished"]
+    (run,) = json.loads(out.read_text())["runs"]
+    assert list(run["conditions"]) == ["clean", "sensor-noise@0", "sensor-noise@0.5", "sensor-noise@1"]
+    seeds = {c: [e["seed"] for e in r["episodes"]] for c, r in run["conditions"].items()}
+    assert len({tuple(s) for s in seeds.values()}) == 1  # every level on the same episode seeds
+    level0 = run["conditions"]["sensor-noise@0"]  # strength 0 does nothing
+    assert [e["return"] for e in level0["episodes"]] == [e["return"] for e in run["conditions"]["clean"]["episodes"]]
