@@ -15,9 +15,9 @@ __version__ = "0.1.0"
 
 
 def make(task_id: str, condition: str = "clean", seed: int | None = None, **kwargs):
-    """Build a task environment; see `rrl_bench.tasks.make` for the keyword arguments."""
+    """Build a task environment; see `rrl_bench.envs.factory.make` for the keyword arguments."""
     _gl.require()
-    from rrl_bench.tasks import make as _make
+    from rrl_bench.envs.factory import make as _make
 
     return _make(task_id, condition=condition, seed=seed, **kwargs)
 

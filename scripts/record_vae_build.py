@@ -16,7 +16,8 @@ import sys
 from pathlib import Path
 
 from rrl_bench.algos.dapg.vae_encoder import build_record
-from rrl_bench.core.store import RunStore, atomic_write_json
+from rrl_bench.core.store import RunStore
+from rrl_bench.util.files import atomic_write_json
 
 
 def record(run_dir: Path, vae_store: Path) -> dict:

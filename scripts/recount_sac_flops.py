@@ -26,8 +26,10 @@ from rrl_bench.algos.sac.config import config_for
 from rrl_bench.algos.sac.obs import SacTrainEnv
 from rrl_bench.core.methods import get_method
 from rrl_bench.core.profiles import PROFILES
-from rrl_bench.core.store import RunSpec, RunStore, atomic_write_json
-from rrl_bench.tasks import get_task, make
+from rrl_bench.core.store import RunSpec, RunStore
+from rrl_bench.util.files import atomic_write_json
+from rrl_bench.tasks import get_task
+from rrl_bench.envs.factory import make
 
 
 def recount(run_dir: Path) -> dict:

@@ -5,7 +5,7 @@ import numpy as np
 
 from rrl_bench.util import seeding
 from rrl_bench.core.context import RunContext
-from rrl_bench.tasks import make
+from rrl_bench.envs.factory import make
 
 
 class RandomAgent:

@@ -82,7 +82,7 @@ def run(device: str, encoders: list[str], weights: str, n_envs: int, image_size:
     from rrl_bench.encoders import weights as W
     from rrl_bench.envs.lockstep import Layout
     from rrl_bench.core.methods import MethodSpec
-    from rrl_bench.tasks import make
+    from rrl_bench.envs.factory import make
 
     t_start = time.perf_counter()
     cuda = device.startswith("cuda")

@@ -35,7 +35,8 @@ def _ms(samples) -> float:
 def measure_task(task_id: str, conditions=CONDITIONS, image_size: int = 84, resets: int = 20, steps: int = 200,
                  frames: int = 3, shadow_size: int | None = None, rounds: int = 6) -> dict:
     from rrl_bench.perturb import Condition, get_condition
-    from rrl_bench.tasks import DEFAULT_SHADOW_SIZE, TaskEnv, get_task, make, make_simulator
+    from rrl_bench.tasks import DEFAULT_SHADOW_SIZE, TaskEnv, get_task, make_simulator
+    from rrl_bench.envs.factory import make
 
     shadow = DEFAULT_SHADOW_SIZE if shadow_size is None else shadow_size
     task = get_task(task_id)

@@ -8,7 +8,8 @@ import time
 import click
 import numpy as np
 
-from rrl_bench.tasks import TASKS, make
+from rrl_bench.tasks import TASKS
+from rrl_bench.envs.factory import make
 
 
 def measure(task_id: str, shadow_size: int, image_size: int, steps: int) -> dict:

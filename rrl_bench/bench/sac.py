@@ -30,7 +30,8 @@ from rrl_bench.bench.encoders import machine
 from rrl_bench.core.methods import get_method
 from rrl_bench.core.profiles import PROFILES
 from rrl_bench.core.store import RunSpec, RunStore
-from rrl_bench.tasks import get_task, make
+from rrl_bench.tasks import get_task
+from rrl_bench.envs.factory import make
 
 
 def _ctx(root: str, task: str, method: str, profile: str, weights: str, seed: int = 0) -> RunContext:

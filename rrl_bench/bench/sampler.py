@@ -38,7 +38,8 @@ from rrl_bench.algos.dapg.sampler import LockstepSampler
 from rrl_bench.algos.features import build_feature_encoder, encoder_input_size
 from rrl_bench.envs.lockstep import parse_layout
 from rrl_bench.core.methods import MethodSpec
-from rrl_bench.tasks import get_task, make
+from rrl_bench.tasks import get_task
+from rrl_bench.envs.factory import make
 
 DEFAULT_LAYOUTS = ("simple", "simple,workers={cores},render_threads=0", "overlapped,workers={cores},render_threads=0")
 

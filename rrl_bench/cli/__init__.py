@@ -7,6 +7,8 @@ import sys
 
 import click
 
+from rrl_bench.cli.errors import InputError, or_fail  # noqa: F401 (InputError: the commands' error type)
+
 # Sub-commands that live beside the code they drive, loaded only when called.
 _LAZY = {
     "distractors": ("rrl_bench.cli.distractors", "cli", "preview the evaluation conditions"),
@@ -93,10 +95,10 @@ def run(suite_name, profile, workers, store, encoder_weights, offline, executor,
     from rrl_bench.run.executor import parse_workers, run_suite
     from rrl_bench.run.suites import load_suite
 
-    suite = _or_fail(lambda: load_suite(suite_name, profile))
-    workers = _or_fail(lambda: parse_workers(workers))
+    suite = or_fail(lambda: load_suite(suite_name, profile))
+    workers = or_fail(lambda: parse_workers(workers))
     if not collect_only:
-        _or_fail(lambda: preflight.check(suite, encoder_weights, executor, offline=offline))
+        or_fail(lambda: preflight.check(suite, encoder_weights, executor, offline=offline))
     options = {}
     if executor == "ray":
         options = {"address": address, "cpus_per_run": cpus_per_run, "gpus_per_run": gpus_per_run, "retries": retries}
@@ -124,7 +126,7 @@ def list_(what, as_json):
     """List the registries."""
     from rrl_bench.cli import listing as registries
 
-    items = _or_fail(lambda: registries.describe(what))  # e.g. a malformed user preset
+    items = or_fail(lambda: registries.describe(what))  # e.g. a malformed user preset
     if as_json:
         click.echo(json.dumps(items, indent=2))
         return
@@ -140,20 +142,6 @@ def bench():
     """Measure the expensive parts (render, encode, sample) as ratios within one command."""
 
 
-class InputError(click.ClickException):
-    """Bad input (a suite, a preset, missing weights): one line, exit code 2, no work done."""
-
-    exit_code = 2
-
-
-def _or_fail(fn):
-    """Turn a validation error into one line on stderr and exit code 2."""
-    try:
-        return fn()
-    except (ValueError, RuntimeError) as exc:  # RuntimeError: e.g. no GL backend
-        raise InputError(str(exc).splitlines()[0]) from None
-
-
 def entry():
     """Console entry point: a broken GL backend is one line, not a PyOpenGL traceback."""
     from rrl_bench.util import gl as _gl
@@ -163,6 +151,3 @@ def entry():
         sys.exit(2)
     main()
 
-
-if __name__ == "__main__":
-    entry()

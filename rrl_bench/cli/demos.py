@@ -84,7 +84,7 @@ def bc_probe(task_id, path, n, source, episodes, epochs, bc_seeds, as_json):
 
     from rrl_bench.algos.dapg.bc_probe import probe_demoset
     from rrl_bench.demos.format import load_demos
-    from rrl_bench.demos.generate import _first, get_demos
+    from rrl_bench.demos.generate import first_n, get_demos
 
     if (task_id is None) == (path is None):
         raise click.UsageError("give exactly one of --task and --file")
@@ -92,7 +92,7 @@ def bc_probe(task_id, path, n, source, episodes, epochs, bc_seeds, as_json):
     try:
         if path:
             ds = load_demos(path)
-            ds = _first(ds, min(n, len(ds)))
+            ds = first_n(ds, min(n, len(ds)))
         else:
             ds = get_demos(task_id, n, source=source)
         r = probe_demoset(ds, episodes, epochs, [int(s) for s in bc_seeds.split(",")])

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import click
 
-from rrl_bench.perturb.gallery import DEFAULT_CONDITIONS
+from rrl_bench.envs.gallery import DEFAULT_CONDITIONS
 
 
 def _split(values) -> list[str]:
@@ -32,7 +32,7 @@ def cli():
 def preview_cmd(task_id, conditions, n, size, seed, out_dir):
     """Write a PNG grid (rows: conditions, columns: samples) and the sampled parameters."""
     from rrl_bench.perturb import PresetError, UnknownConditionError, get_condition
-    from rrl_bench.perturb.gallery import preview
+    from rrl_bench.envs.gallery import preview
     from rrl_bench.tasks import UnknownTaskError, get_task
 
     conds = _split(conditions) or list(DEFAULT_CONDITIONS)

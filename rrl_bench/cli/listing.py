@@ -10,7 +10,7 @@ def describe(what: str) -> list[dict]:
     if what == "methods":
         from rrl_bench.core.methods import METHODS
 
-        return [m.describe() for m in METHODS.values()]
+        return [{**m.describe(), "available": unavailable_reason(m) is None} for m in METHODS.values()]
     if what == "profiles":
         from rrl_bench.core.profiles import PROFILES
 

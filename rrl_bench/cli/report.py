@@ -76,7 +76,7 @@ def _write_baseline(results: Path, baseline: Path) -> Path:
     """The scores of a suite (not its timings, which vary by machine) as a committed baseline."""
     from rrl_bench.report.load import load_results
     from rrl_bench.report.summary import build
-    from rrl_bench.core.store import atomic_write_json
+    from rrl_bench.util.files import atomic_write_json
 
     data, root = load_results(results)
     summary, _, _ = build(data, root)

@@ -27,10 +27,10 @@ import click
 def cli(task_id, encoder, weights, run_dir, conditions, episodes, image_size, steps, action, seed, device, out_dir):
     """Grad-CAM and guided-backprop maps per frame and condition (PNGs) and the share of
     saliency on object and robot pixels, clean vs each condition (saliency.json)."""
-    from rrl_bench.cli import InputError, _or_fail
+    from rrl_bench.cli.errors import InputError, or_fail
     from rrl_bench.saliency.command import SaliencyConfig, parse_list, parse_steps, run
 
-    cfg = _or_fail(lambda: SaliencyConfig(task=task_id, conditions=parse_list(conditions), out=out_dir,
+    cfg = or_fail(lambda: SaliencyConfig(task=task_id, conditions=parse_list(conditions), out=out_dir,
                                           encoder=encoder, weights=weights, run=run_dir, episodes=episodes,
                                           image_size=image_size, steps=parse_steps(steps), action=action,
                                           seed=seed, device=device))

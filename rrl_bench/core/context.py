@@ -19,7 +19,8 @@ import numpy as np
 
 from rrl_bench.core.methods import MethodSpec
 from rrl_bench.core.profiles import Profile
-from rrl_bench.core.store import RunSpec, RunStore, atomic_write_text
+from rrl_bench.core.store import RunSpec, RunStore
+from rrl_bench.util.files import atomic_write_text
 from rrl_bench.tasks.spec import TaskSpec
 
 

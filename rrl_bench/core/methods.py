@@ -1,29 +1,18 @@
-"""Method registry: a method is a small declarative record; its algorithm is looked up lazily.
+"""Method registry: a method is a small declarative record (run/trainers.py maps its algorithm to code).
 
 To add a method, append a MethodSpec: which observations the policy sees, which frozen
 encoder (if any) turns pixels into features, which algorithm learns it, which reward.
 """
 from __future__ import annotations
 
-import importlib
-import importlib.util
 from dataclasses import dataclass, field
-
-# algorithm family -> (module, issue that provides it)
-ALGORITHMS: dict[str, tuple[str, str]] = {
-    "random": ("rrl_bench.algos.random_policy", "[foundation]"),
-    "dapg": ("rrl_bench.algos.dapg.trainer", "[dapg]"),
-    "npg": ("rrl_bench.algos.dapg.trainer", "[dapg]"),
-    "bc": ("rrl_bench.algos.dapg.trainer", "[dapg]"),
-    "sac": ("rrl_bench.algos.sac.trainer", "[sac]"),
-}
 
 
 @dataclass(frozen=True)
 class MethodSpec:
     id: str
     description: str
-    algorithm: str  # key of ALGORITHMS
+    algorithm: str  # "random" | "dapg" | "npg" | "bc" | "sac" (run/trainers.py)
     observations: tuple[str, ...]  # from "features", "proprio", "state", "pixels"
     encoder: str | None = None  # frozen encoder id for "features"
     reward: str = "sparse"
@@ -38,35 +27,13 @@ class MethodSpec:
     def option(self, key: str, default=None):
         return dict(self.options).get(key, default)
 
-    def available(self) -> bool:
-        module, _ = ALGORITHMS[self.algorithm]
-        try:
-            return importlib.util.find_spec(module) is not None
-        except ModuleNotFoundError:
-            return False
-
-    def unavailable_reason(self) -> str | None:
-        if self.available():
-            return None
-        return f"method {self.id!r} is not available yet (its algorithm comes with {ALGORITHMS[self.algorithm][1]})"
-
-    def trainer(self):
-        reason = self.unavailable_reason()
-        if reason:
-            raise MethodNotAvailableError(reason)
-        return importlib.import_module(ALGORITHMS[self.algorithm][0]).train
-
     def describe(self) -> dict:
         return {"id": self.id, "description": self.description, "algorithm": self.algorithm,
                 "observations": list(self.observations), "encoder": self.encoder, "reward": self.reward,
-                "train_condition": self.train_condition, "demos": self.demos, "available": self.available()}
+                "train_condition": self.train_condition, "demos": self.demos}
 
 
 class UnknownMethodError(ValueError):
-    pass
-
-
-class MethodNotAvailableError(ValueError):
     pass
 
 

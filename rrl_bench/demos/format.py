@@ -29,12 +29,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import h5py
 import numpy as np
+
+from rrl_bench.util.files import atomic_path
 
 FORMAT = "rrl-bench-demos"
 FORMAT_VERSION = 1
@@ -159,23 +160,13 @@ def save_demos(ds: DemoSet, path: str | os.PathLike) -> DemoSet:
     """Write `ds` to `path` atomically; returns the set with `path` filled in."""
     validate_demoset(ds)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
             f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "task_id": ds.task_id,
                             "horizon": int(ds.horizon), "source": json.dumps(ds.source),
                             "metadata": json.dumps(ds.metadata), "n_episodes": len(ds.episodes)})
             for i, ep in enumerate(ds.episodes):
                 _write_episode(f.create_group(f"episode_{i:06d}"), ep)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; a demo set is not
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return replace(ds, path=path)
 
 

@@ -167,7 +167,7 @@ def get_demos(task_id: str, n: int, seed: int = 0, cache_dir: str | os.PathLike 
         cached = find_cached(cfg, cache_dir)
         if cached is not None:
             try:
-                return _first(load_demos(cached), n)
+                return first_n(load_demos(cached), n)
             except DemoFormatError:
                 if cached.parent == CHECKED_IN_DIR:
                     raise
@@ -183,7 +183,7 @@ def dataset_demos(task_id: str, n: int) -> DemoSet:
     ds = load_demos(path)
     if n > len(ds):
         raise ExpertError(f"{task_id}: asked for {n} demos, its dataset {path.name} has {len(ds)}")
-    return _first(ds, n)
+    return first_n(ds, n)
 
 
 def find_cached(cfg: GenerateConfig, cache_dir: Path) -> Path | None:
@@ -204,7 +204,7 @@ def find_cached(cfg: GenerateConfig, cache_dir: Path) -> Path | None:
     return None
 
 
-def _first(ds: DemoSet, n: int) -> DemoSet:
+def first_n(ds: DemoSet, n: int) -> DemoSet:
     if len(ds) == n:
         return ds
     return dataclasses.replace(ds, episodes=ds.episodes[:n], metadata={**ds.metadata, "subset_of": len(ds)})

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rrl_bench.util.files import atomic_path
 from rrl_bench.demos.safe_pickle import UnsafePickleError, _RestrictedUnpickler
 
 NPZ_FORMAT = "rrl-bench-mlp-policy/1"
@@ -169,11 +170,10 @@ def save_policy(p: PolicyWeights, path: str | os.PathLike, meta: dict | None = N
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays = {f"w{i}": w for i, w in enumerate(p.weights)} | {f"b{i}": b for i, b in enumerate(p.biases)}
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez(tmp, **arrays, in_shift=p.in_shift, in_scale=p.in_scale, out_shift=p.out_shift,
-             out_scale=p.out_scale, log_std=p.log_std,
-             meta=np.array(json.dumps({"format": NPZ_FORMAT, **p.meta, **(meta or {})}, sort_keys=True)))
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        np.savez(tmp, **arrays, in_shift=p.in_shift, in_scale=p.in_scale, out_shift=p.out_shift,
+                 out_scale=p.out_scale, log_std=p.log_std,
+                 meta=np.array(json.dumps({"format": NPZ_FORMAT, **p.meta, **(meta or {})}, sort_keys=True)))
     return path
 
 

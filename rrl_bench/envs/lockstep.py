@@ -163,7 +163,7 @@ def _worker(conn, parent_pid: int, make_kwargs: dict, counts: list[int], render_
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     g = -1
     try:
-        from rrl_bench.tasks import make
+        from rrl_bench.envs.factory import make
 
         groups = [[make(**make_kwargs) for _ in range(n)] for n in counts]
         conn.send(("ok", -1, os.getpid()))
@@ -203,7 +203,7 @@ class EnvPool:
         self.closed = False
         self._done: dict[int, list] = {}
         if self.workers <= 0:
-            from rrl_bench.tasks import make
+            from rrl_bench.envs.factory import make
 
             self.local = [[make(**make_kwargs) for _ in range(self.n_envs)] for _ in range(self.groups)]
             self.conns, self.procs, self.slices = [], [], []

@@ -21,7 +21,7 @@ def write_report(suite_dir, out_dir=None, gallery: bool = True, reps: int = 2000
     from rrl_bench.report import html, markdown
     from rrl_bench.report.load import ReportInputError, join, load_sources
     from rrl_bench.report.summary import build
-    from rrl_bench.core.store import atomic_write_json, atomic_write_text
+    from rrl_bench.util.files import atomic_write_json, atomic_write_text
 
     paths = [suite_dir] if isinstance(suite_dir, (str, os.PathLike)) else list(suite_dir)
     sources = load_sources(paths)

@@ -20,7 +20,7 @@ def gallery_conditions(conditions: list[str]) -> list[str]:
 def render_gallery(tasks: list[str], conditions: list[str], out_dir: Path) -> tuple[list[Figure], list[str]]:
     """One figure per task; a task whose preview fails becomes a note instead."""
     try:
-        from rrl_bench.perturb.gallery import preview
+        from rrl_bench.envs.gallery import preview
         conds = gallery_conditions(conditions)
     except Exception as exc:  # the gallery is an extra: the report stands without it
         return [], [f"distractor gallery: not available ({type(exc).__name__}: {exc})"]

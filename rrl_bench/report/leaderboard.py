@@ -27,10 +27,9 @@ concurrent `add`s never lose a row. Text cells that a spreadsheet would evaluate
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 from pathlib import Path
 
+from rrl_bench.util.files import atomic_write_text
 from rrl_bench.util.locks import locked
 
 LEADERBOARD_COLUMNS = ("suite", "task", "method", "encoder", "weights", "condition", "metric", "mean", "ci_low",
@@ -130,7 +129,7 @@ def append(path: Path | str, rows: list[dict], replace: bool = False) -> tuple[i
                 seen.add(_identity(cells))
                 new.append(cells)
         if new or replaced or not path.exists():
-            _replace(path, "".join(csv_line(r) for r in [list(LEADERBOARD_COLUMNS), *existing, *new]))
+            atomic_write_text(path, "".join(csv_line(r) for r in [list(LEADERBOARD_COLUMNS), *existing, *new]))
     return len(new), len(encoded) - len(new), replaced
 
 
@@ -140,21 +139,6 @@ def csv_line(cells: list[str]) -> str:
         return '"' + c.replace('"', '""') + '"' if any(ch in c for ch in ',"\r\n') else c
 
     return ",".join(field(c) for c in cells) + "\n"
-
-
-def _replace(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 # -- rows from a report -----------------------------------------------------------------------

@@ -12,7 +12,7 @@ import numpy as np
 from rrl_bench.util import seeding
 from rrl_bench.envs.lockstep import Layout, choose_layout, pool_for, run_chunks
 from rrl_bench.core.profiles import EVAL_BASE_SEED, Profile
-from rrl_bench.tasks.spec import TaskSpec
+from rrl_bench.tasks.spec import TaskSpec, episode_success
 
 
 def eval_seeds(n_episodes: int) -> list[int]:
@@ -21,11 +21,6 @@ def eval_seeds(n_episodes: int) -> list[int]:
 
 def stack_obs(obs_list: list[dict]) -> dict[str, np.ndarray]:
     return {k: np.stack([o[k] for o in obs_list]) for k in obs_list[0]}
-
-
-def episode_success(task: TaskSpec, goal_steps: int) -> bool:
-    """The paper's rule: success if the goal flag held for more than `success_steps` steps."""
-    return task.metric == "success" and goal_steps > (task.success_steps or 0)
 
 
 def evaluate(agent, task: TaskSpec, condition: str, n_episodes: int, profile: Profile, *,

@@ -25,7 +25,8 @@ from rrl_bench.core.methods import get_method
 from rrl_bench.util.progress import on_terminal
 from rrl_bench.run.runner import collect, run_one
 from rrl_bench.run.shared_inputs import prepare
-from rrl_bench.core.store import RunSpec, RunStore, atomic_write_json
+from rrl_bench.core.store import RunSpec, RunStore
+from rrl_bench.util.files import atomic_write_json
 from rrl_bench.run.suites import Suite
 
 

@@ -33,7 +33,8 @@ from pathlib import Path, PurePosixPath
 
 import rrl_bench
 from rrl_bench.run.runner import run_one
-from rrl_bench.core.store import RunSpec, RunStore, atomic_write_text, read_json
+from rrl_bench.core.store import RunSpec, RunStore
+from rrl_bench.util.files import atomic_write_text, read_json
 from rrl_bench.run.suites import Suite
 
 INSTALL_HINT = "--executor ray needs Ray: pip install 'rrl-bench[ray]'"

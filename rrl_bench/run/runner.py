@@ -13,9 +13,11 @@ import traceback
 
 from rrl_bench.core.context import RunContext
 from rrl_bench.run.evaluate import evaluate, score
+from rrl_bench.run.trainers import trainer_for
 from rrl_bench.core.methods import get_method
 from rrl_bench.core.profiles import PROFILES
-from rrl_bench.core.store import RunSpec, RunStore, atomic_write_json, read_json
+from rrl_bench.core.store import RunSpec, RunStore
+from rrl_bench.util.files import atomic_write_json, read_json
 from rrl_bench.tasks import get_task
 
 
@@ -36,7 +38,7 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
                      progress=lambda phase, done, total: progress(spec.label, phase, done, total))
     try:
         t0 = time.perf_counter()
-        agent = method.trainer()(ctx)  # trainers resume from their own checkpoints
+        agent = trainer_for(method)(ctx)  # trainers resume from their own checkpoints
         train_seconds = time.perf_counter() - t0
         for condition in conditions:
             path = store.eval_path(spec, condition)

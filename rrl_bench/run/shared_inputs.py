@@ -56,7 +56,7 @@ def shared_inputs(spec: RunSpec) -> list:
         return [VAEInput(task.id, spec.profile)] if method.encoder == "vae" else []
     needs = []
     if method.algorithm in ("dapg", "bc") and method.demos:
-        from rrl_bench.algos.dapg.trainer import config_for
+        from rrl_bench.algos.dapg.config import config_for
 
         needs.append(DemoSetInput(task.id, config_for(spec.profile, task.id, method.needs_pixels).n_demos))
     elif method.algorithm == "sac" and method.demos:
@@ -65,7 +65,7 @@ def shared_inputs(spec: RunSpec) -> list:
 
         needs.append(DemoSetInput(task.id, config_for(spec.profile, task, input_kind(method.observations)).n_demos))
     if method.encoder == "vae":
-        from rrl_bench.algos.dapg.trainer import config_for
+        from rrl_bench.algos.dapg.config import config_for
 
         needs += [DemoSetInput(task.id, config_for(spec.profile, task.id, pixels=True).n_demos),
                   VAEInput(task.id, spec.profile)]

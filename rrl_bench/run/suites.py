@@ -28,6 +28,7 @@ from pathlib import Path
 from rrl_bench.core.methods import METHODS
 from rrl_bench.perturb import get_condition
 from rrl_bench.core.profiles import PROFILES
+from rrl_bench.run.trainers import unavailable_reason
 from rrl_bench.util.resources import shipped_dir, user_dirs
 from rrl_bench.tasks.registry import TASKS
 
@@ -137,7 +138,7 @@ def validate_suite(raw: dict, where: str, profile: str | None = None, check_avai
     methods = string_list("methods", list(METHODS))
     if check_available:
         for m in methods:
-            reason = METHODS[m].unavailable_reason()
+            reason = unavailable_reason(METHODS[m])
             if reason:
                 fail("methods", reason)
     conditions = string_list("conditions", None)

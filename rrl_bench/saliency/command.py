@@ -24,7 +24,7 @@ from rrl_bench.saliency.attribution import grad_cam, guided_backprop, magnitude,
 from rrl_bench.saliency.figure import write_frame
 from rrl_bench.saliency.masks import object_mass
 from rrl_bench.saliency.models import GRADCAM_LAYERS, gradcam_layer, imagenet_classifier
-from rrl_bench.core.store import atomic_write_json
+from rrl_bench.util.files import atomic_write_json
 from rrl_bench.tasks import get_task
 from rrl_bench.tasks.env import DEFAULT_SHADOW_SIZE
 

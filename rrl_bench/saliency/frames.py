@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rrl_bench.saliency.masks import Segmenter, object_geoms, robot_geoms
-from rrl_bench.tasks import make
+from rrl_bench.envs.factory import make
 from rrl_bench.tasks.spec import TaskSpec
 
 

@@ -42,3 +42,8 @@ class TaskSpec:
             "metric": self.metric,
             "tags": list(self.tags),
         }
+
+
+def episode_success(task: TaskSpec, goal_steps: int) -> bool:
+    """The paper's rule: success if the goal flag held for more than `success_steps` steps."""
+    return task.metric == "success" and goal_steps > (task.success_steps or 0)

@@ -8,7 +8,7 @@ from click.testing import CliRunner
 from PIL import Image
 
 from rrl_bench.cli.distractors import cli
-from rrl_bench.perturb.gallery import GAP, HEADER, LABEL_WIDTH
+from rrl_bench.envs.gallery import GAP, HEADER, LABEL_WIDTH
 
 
 def test_preview_writes_one_grid(tmp_path):

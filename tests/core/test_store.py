@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 
 from rrl_bench.run.executor import run_suite
-from rrl_bench.core.store import RunSpec, RunStore, atomic_write_json
+from rrl_bench.core.store import RunSpec, RunStore
+from rrl_bench.util.files import atomic_write_json
 from rrl_bench.run.suites import validate_suite
 
 SUITE = {"name": "resume", "profile": "quick", "tasks": ["dmc/cartpole-swingup"], "methods": ["random"],

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from rrl_bench.demos.experts import make_expert
-from rrl_bench.tasks import make
+from rrl_bench.envs.factory import make
 
 # (task, short horizon that still solves, steps checked for Markov, check every k steps)
 CASES = {"robosuite/lift": (40, 30, 6),  # reaching, descending, closing, lifting

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 import rrl_bench  # noqa: F401  (headless GL before mujoco)
-from rrl_bench.tasks import TASKS, make
+from rrl_bench.tasks import TASKS
+from rrl_bench.envs.factory import make
 
 SIZE = 32
 SHADOW = 256

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from rrl_bench.tasks import make
+from rrl_bench.envs.factory import make
 
 REFERENCE = Path(__file__).resolve().parents[2] / "reports" / "reference" / "_store"
 

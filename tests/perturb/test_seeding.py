@@ -16,7 +16,7 @@ SEEDS = [0, 7, 123456]
 SCRIPT = """
 import json, sys
 import rrl_bench
-from rrl_bench.tasks import make
+from rrl_bench.envs.factory import make
 out = {}
 for task, cond in json.loads(sys.argv[1]):
     env = make(task, condition=cond, pixels=False)

@@ -6,7 +6,8 @@ import torch
 import rrl_bench
 from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.report import write_report
-from rrl_bench.core.store import RunSpec, atomic_write_json
+from rrl_bench.core.store import RunSpec
+from rrl_bench.util.files import atomic_write_json
 
 from .synth import make_suite
 

@@ -11,7 +11,8 @@ import time
 
 from rrl_bench.algos.random_policy import RandomAgent
 from rrl_bench.algos.random_policy import train as train_random
-from rrl_bench.core.methods import ALGORITHMS, METHODS, MethodSpec
+from rrl_bench.core.methods import METHODS, MethodSpec
+from rrl_bench.run.trainers import TRAINERS
 
 ALGORITHM = "ray-test"
 BEHAVIOURS = {
@@ -24,13 +25,13 @@ BEHAVIOURS = {
 
 def register() -> None:
     """Worker setup hook and test fixture: add the test methods to the registry."""
-    ALGORITHMS[ALGORITHM] = (__name__, "[tests]")
+    TRAINERS[ALGORITHM] = __name__
     for name, desc in BEHAVIOURS.items():
         METHODS[name] = MethodSpec(name, desc, ALGORITHM, ("state",), options=(("behaviour", name),))
 
 
 def unregister() -> None:
-    ALGORITHMS.pop(ALGORITHM, None)
+    TRAINERS.pop(ALGORITHM, None)
     for name in BEHAVIOURS:
         METHODS.pop(name, None)
 

@@ -12,7 +12,8 @@ from click.testing import CliRunner
 
 import ray_test_methods
 from rrl_bench.run.executor import run_suite
-from rrl_bench.core.store import RunSpec, RunStore, read_json
+from rrl_bench.core.store import RunSpec, RunStore
+from rrl_bench.util.files import read_json
 from rrl_bench.run.suites import load_suite, validate_suite
 
 TESTS_DIR = str(Path(__file__).resolve().parent)

@@ -1,7 +1,7 @@
 import json
 
 from rrl_bench.run import shared_inputs as si
-from rrl_bench.algos.dapg.trainer import config_for as dapg_config
+from rrl_bench.algos.dapg.config import config_for as dapg_config
 from rrl_bench.demos.generate import DEMO_SEED
 from rrl_bench.core.store import RunSpec, RunStore
 

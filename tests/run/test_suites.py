@@ -46,11 +46,11 @@ def test_malformed_suites_give_one_line_errors(tmp_path, text, expected):
 
 
 def test_method_not_available_yet_is_named(tmp_path, monkeypatch):
-    from rrl_bench.core import methods
+    from rrl_bench.run import trainers
 
-    monkeypatch.setitem(methods.ALGORITHMS, "dapg", ("rrl_bench.algos.not_written_yet", "[dapg]"))
+    monkeypatch.setitem(trainers.TRAINERS, "dapg", "rrl_bench.algos.not_written_yet")
     path = _write(tmp_path, GOOD.replace('methods = ["random"]', 'methods = ["DAPG(State)"]'))
-    with pytest.raises(SuiteError, match=r"method 'DAPG\(State\)' is not available yet \(its algorithm comes with \[dapg\]\)"):
+    with pytest.raises(SuiteError, match=r"method 'DAPG\(State\)' has no trainer \(algorithm 'dapg': rrl_bench.algos.not_written_yet\)"):
         load_suite(str(path))
 
 

@@ -9,7 +9,8 @@ from click.testing import CliRunner
 from rrl_bench.cli import main
 from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.run.evaluate import eval_seeds
-from rrl_bench.core.store import RunSpec, atomic_write_json
+from rrl_bench.core.store import RunSpec
+from rrl_bench.util.files import atomic_write_json
 
 
 def _invoke(*args):

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from rrl_bench.tasks import TASKS, make
+from rrl_bench.tasks import TASKS
+from rrl_bench.envs.factory import make
 
 ROBOSUITE = [t for t in TASKS if t.startswith("robosuite/")]
 

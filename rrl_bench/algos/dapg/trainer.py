@@ -14,15 +14,16 @@ The update follows the code behind the paper (mjrl's DAPG), step by step:
 from __future__ import annotations
 
 import json
-import os
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict
 
 import numpy as np
 import torch
 
+from rrl_bench.util.files import atomic_path
 from rrl_bench.core.context import RunContext
 from rrl_bench.algos.dapg.baseline import ValueBaseline
+from rrl_bench.algos.dapg.config import DAPGConfig, check_config, config_for, config_record
 from rrl_bench.algos.dapg.bc import behaviour_clone
 from rrl_bench.algos.dapg.gae import discount_cumsum, gae
 from rrl_bench.algos.dapg.policy import GaussianMLP
@@ -31,90 +32,7 @@ from rrl_bench.algos.dapg.observations import ObservationPipeline
 from rrl_bench.algos.features import build_feature_encoder
 from rrl_bench.algos.dapg.sampler import LockstepSampler
 from rrl_bench.envs.lockstep import choose_layout
-from rrl_bench.run.evaluate import episode_success
-
-
-@dataclass(frozen=True)
-class DAPGConfig:
-    iterations: int
-    trajectories: int  # per iteration
-    n_demos: int = 25
-    policy_hidden: tuple[int, ...] = (256, 256)
-    bc_epochs: int = 5
-    bc_batch: int = 32
-    bc_lr: float = 1e-3
-    vf_hidden: tuple[int, ...] = (128, 128)
-    vf_batch: int = 64
-    vf_epochs: int = 2
-    step_size: float = 0.05  # delta, the normalised NPG step
-    gamma: float = 0.995
-    gae_lambda: float = 0.97
-    lam_0: float = 0.01
-    lam_1: float = 0.95
-    cg_iters: int = 10
-    damping: float = 1e-4
-    min_log_std: float = -3.0
-    n_envs: int = 8  # lockstep envs in the sampler
-    workers: int = 0  # sampler worker processes (0: in-process)
-    checkpoint_every: int = 5
-
-    def __post_init__(self):
-        for name in ("iterations", "trajectories", "n_demos", "n_envs", "checkpoint_every"):
-            if getattr(self, name) < (0 if name == "iterations" else 1):
-                raise ValueError(f"DAPGConfig.{name} must be positive, got {getattr(self, name)}")
-
-
-# (profile, "state" | "pixels") -> config. The paper profile is Table II.
-CONFIGS: dict[tuple[str, str], DAPGConfig] = {
-    # smoke: the 3-episode demo sets checked in under demos/ (no expert runs in CI)
-    ("smoke", "state"): DAPGConfig(iterations=2, trajectories=4, n_demos=3, policy_hidden=(32, 32), n_envs=4),
-    ("smoke", "pixels"): DAPGConfig(iterations=1, trajectories=2, n_demos=3, policy_hidden=(32, 32), n_envs=2),
-    # quick: 10 demos everywhere, so every method of a task shares one cached demo set
-    ("quick", "state"): DAPGConfig(iterations=30, trajectories=20, n_demos=10, n_envs=10),
-    # pixel iterations cost minutes (quick, CPU) to ~10 min (paper, GPU): checkpoint every one
-    ("quick", "pixels"): DAPGConfig(iterations=4, trajectories=8, n_demos=10, n_envs=8, checkpoint_every=1),
-    # cpu: the paper's 25 demos and update; fewer, smaller batches (README: Profiles)
-    ("cpu", "state"): DAPGConfig(iterations=80, trajectories=100, n_envs=20),
-    ("cpu", "pixels"): DAPGConfig(iterations=30, trajectories=20, n_envs=10, checkpoint_every=1),
-    ("paper", "state"): DAPGConfig(iterations=300, trajectories=200, n_demos=25, n_envs=20),
-    ("paper", "pixels"): DAPGConfig(iterations=300, trajectories=200, n_demos=25, n_envs=20, checkpoint_every=1),
-}
-PAPER_OVERRIDES = {"adroit/pen": {"trajectories": 400}, "adroit/relocate": {"policy_hidden": (512, 512)}}
-# robosuite's OSC controller runs in Python on each of 25 physics substeps: 13 ms per control
-# step on a quiet core against Adroit's 0.3 ms, so the cpu profile's 90-minute rule needs
-# smaller batches there (docs/suites.md, The cpu profile)
-CPU_FAMILY_OVERRIDES = {
-    ("robosuite", "state"): {"iterations": 40, "trajectories": 30, "n_envs": 10},
-    ("robosuite", "pixels"): {"iterations": 15},
-}
-
-
-def config_for(profile: str, task_id: str, pixels: bool) -> DAPGConfig:
-    kind = "pixels" if pixels else "state"
-    cfg = CONFIGS[(profile, kind)]
-    if profile == "paper":
-        cfg = replace(cfg, **PAPER_OVERRIDES.get(task_id, {}))
-    if profile == "cpu":
-        cfg = replace(cfg, **CPU_FAMILY_OVERRIDES.get((task_id.split("/", 1)[0], kind), {}))
-    return cfg
-
-
-def _config_record(cfg: DAPGConfig) -> dict:
-    """The config as a checkpoint stores it (JSON types: tuples become lists)."""
-    return json.loads(json.dumps(asdict(cfg)))
-
-
-def _check_config(path, state: dict, cfg: DAPGConfig) -> None:
-    """A run id does not hash the algorithm's config: refuse to continue a checkpoint trained
-    under another one (older checkpoints carry none and are taken as they are)."""
-    saved = state.get("config")
-    if saved is None:
-        return
-    changed = {k: (saved.get(k), v) for k, v in _config_record(cfg).items() if saved.get(k) != v}
-    if changed:
-        diff = ", ".join(f"{k} {a} -> {b}" for k, (a, b) in sorted(changed.items()))
-        raise ValueError(f"{path} was trained under another DAPG config ({diff}); "
-                         f"remove {path.parent} to train this run again")
+from rrl_bench.tasks.spec import episode_success
 
 
 class PolicyAgent:
@@ -189,19 +107,17 @@ def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[
 
 
 def _atomic_save_npz(path, **arrays):
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        np.savez(tmp, **arrays)
 
 
 def _atomic_torch_save(path, obj):
-    tmp = path.with_suffix(".tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        torch.save(obj, tmp)
 
 
 def probe_obs_dim(make_kwargs: dict, pipeline: ObservationPipeline) -> int:
-    from rrl_bench.tasks import make
+    from rrl_bench.envs.factory import make
 
     env = make(**make_kwargs)
     obs, _ = env.reset(seed=0)
@@ -234,14 +150,14 @@ def train(ctx: RunContext) -> PolicyAgent:
     baseline = ValueBaseline(obs_dim, cfg.vf_hidden, batch_size=cfg.vf_batch, epochs=cfg.vf_epochs, seed=seed)
     if final.exists():
         state = torch.load(final, weights_only=True)
-        _check_config(final, state, cfg)
+        check_config(final, state, cfg)
         policy.load_state_dict(state["policy"])
         _restore_bc(extra, state)
         return PolicyAgent(policy, pipeline, extra)
     curve, start = [], 0
     if ckpt.exists():
         state = torch.load(ckpt, weights_only=True)
-        _check_config(ckpt, state, cfg)
+        check_config(ckpt, state, cfg)
         policy.load_state_dict(state["policy"])
         baseline.load_state_dict(state["baseline"])
         baseline.optim.load_state_dict(state["vf_optim"])
@@ -287,7 +203,7 @@ def train(ctx: RunContext) -> PolicyAgent:
 
 def _state(policy, baseline, iteration, curve_len, cfg: DAPGConfig, bc: dict | None) -> dict:
     state = {"policy": policy.state_dict(), "baseline": baseline.state_dict(), "vf_optim": baseline.optim.state_dict(),
-             "iteration": iteration, "curve_len": curve_len, "config": _config_record(cfg)}
+             "iteration": iteration, "curve_len": curve_len, "config": config_record(cfg)}
     if bc is not None:  # the warm start's record, so a resumed run's provenance still has it
         state["bc"] = bc
     return state
@@ -308,7 +224,7 @@ def _explore(policy: GaussianMLP, x: np.ndarray, rngs) -> np.ndarray:
 
 
 def _action_shape(task_id: str):
-    from rrl_bench.tasks import make
+    from rrl_bench.envs.factory import make
 
     env = make(task_id, pixels=False)
     shape = env.action_space.shape

@@ -26,7 +26,7 @@ def vae_entry(task: TaskSpec, profile: Profile, store: RunStore, progress: bool 
 
     expert = None
     if task.family != "dmc":  # the recipe's expert quarter replays the task's demos with noise
-        from rrl_bench.algos.dapg.trainer import config_for
+        from rrl_bench.algos.dapg.config import config_for
         from rrl_bench.demos import get_demos
         from rrl_bench.demos.generate import DEMO_SEED
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import torch
 
-from rrl_bench.core.store import atomic_write_json, read_json
+from rrl_bench.util.files import atomic_write_json, read_json
 
 
 class Checkpointer:

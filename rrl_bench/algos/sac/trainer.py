@@ -19,8 +19,6 @@ rrl_bench.algos.sac.checkpoint (periodic ones carry the replay buffer).
 """
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import os
 import time
 from dataclasses import replace
@@ -41,8 +39,9 @@ from rrl_bench.algos.sac.config import SacConfig, config_for
 from rrl_bench.algos.sac.learner import RadSAC
 from rrl_bench.algos.sac.obs import ObservationView, SacTrainEnv
 from rrl_bench.algos.sac.policies import PixelExtractor, RadPolicy, VectorExtractor
-from rrl_bench.run.evaluate import episode_success
-from rrl_bench.tasks import make
+from rrl_bench.tasks.spec import episode_success
+from rrl_bench.envs.factory import make
+from rrl_bench.util.locks import locked
 
 VARIANTS = ("ferm", "rad", "fixed-rad", "features", "state")
 FIXED_RAD_SOURCE = ("dmc/cartpole-swingup", "RAD")  # the paper's Fixed RAD Encoder is trained on cartpole
@@ -101,18 +100,6 @@ def _new_model(ctx: RunContext, cfg: SacConfig, variant: str, view: ObservationV
         encoder_tau=cfg.encoder_tau, alpha_lr=cfg.alpha_lr, alpha_beta=cfg.alpha_beta,
         contrastive_steps=cfg.contrastive_steps if variant == "ferm" else 0, update_every=cfg.train_freq,
         seed=ctx.spec.seed, device=ctx.device, verbose=0)
-
-
-@contextlib.contextmanager
-def _exclusive(train_dir: Path):
-    """One trainer per run directory (a Fixed RAD Encoder run may train its source RAD run
-    while the suite schedules that run too); the lock dies with the process."""
-    with open(train_dir / ".lock", "w") as f:
-        fcntl.flock(f, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(f, fcntl.LOCK_UN)
 
 
 # -- Fixed RAD Encoder: where the frozen encoder comes from -----------------------------------
@@ -276,7 +263,9 @@ def train(ctx: RunContext, overrides: dict | None = None) -> SacAgent:
         raise ValueError(f"method {ctx.method.id!r}: variant {variant!r} does not fit observations "
                          f"{ctx.method.observations}")
     cfg = config_for(ctx.profile.name, ctx.task, kind, **(overrides or {}))
-    with _exclusive(ctx.train_dir):
+    # one trainer per run directory (a Fixed RAD Encoder run may train its source RAD run while the
+    # suite schedules that run too); the lock dies with the process
+    with locked(ctx.train_dir / "trainer"):
         return _train(ctx, variant, cfg)
 
 

@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from rrl_bench.core.context import RunContext
+from rrl_bench.algos.dapg import config as dapg_config
 from rrl_bench.algos.dapg import trainer as dapg
 from rrl_bench.core.methods import get_method
 from rrl_bench.core.profiles import PROFILES
@@ -16,9 +17,9 @@ TIMING = {"simulate_s", "render_s", "encode_s", "policy_s", "update_s", "iterati
 
 @pytest.fixture
 def tiny_config(monkeypatch):
-    cfg = dapg.DAPGConfig(iterations=4, trajectories=4, n_demos=2, policy_hidden=(16, 16), n_envs=2,
+    cfg = dapg_config.DAPGConfig(iterations=4, trajectories=4, n_demos=2, policy_hidden=(16, 16), n_envs=2,
                           checkpoint_every=2)
-    monkeypatch.setitem(dapg.CONFIGS, ("smoke", "state"), cfg)
+    monkeypatch.setitem(dapg_config.CONFIGS, ("smoke", "state"), cfg)
     return cfg
 
 
@@ -82,7 +83,7 @@ def test_dapg_demo_term_weight_and_scale():
     from rrl_bench.algos.dapg.policy import GaussianMLP
     from rrl_bench.algos.dapg.sampler import Path
 
-    cfg = dapg.DAPGConfig(iterations=1, trajectories=1)
+    cfg = dapg_config.DAPGConfig(iterations=1, trajectories=1)
     paths = [Path(rng.standard_normal((10, 3)).astype(np.float32), rng.standard_normal((10, 2)).astype(np.float32),
                   rng.standard_normal(10), np.zeros(10, bool)) for _ in range(3)]
     demo_obs, demo_act = rng.standard_normal((5, 3)).astype(np.float32), rng.standard_normal((5, 2)).astype(np.float32)
@@ -97,7 +98,7 @@ def test_dapg_demo_term_weight_and_scale():
 def test_a_checkpoint_from_another_config_is_refused(tmp_path, tiny_config, monkeypatch):
     ctx = _ctx(tmp_path, "run")
     dapg.train(ctx)
-    monkeypatch.setitem(dapg.CONFIGS, ("smoke", "state"), dataclasses.replace(tiny_config, trajectories=6))
+    monkeypatch.setitem(dapg_config.CONFIGS, ("smoke", "state"), dataclasses.replace(tiny_config, trajectories=6))
     with pytest.raises(ValueError, match=r"another DAPG config \(trajectories 4 -> 6\)"):
         dapg.train(ctx)
     (ctx.train_dir / "final.pt").unlink()
@@ -106,8 +107,8 @@ def test_a_checkpoint_from_another_config_is_refused(tmp_path, tiny_config, monk
 
 
 def test_cpu_profile_shrinks_robosuite_batches_only():
-    adroit, lift = dapg.config_for("cpu", "adroit/hammer", False), dapg.config_for("cpu", "robosuite/lift", False)
+    adroit, lift = dapg_config.config_for("cpu", "adroit/hammer", False), dapg_config.config_for("cpu", "robosuite/lift", False)
     assert (adroit.iterations, adroit.trajectories) == (80, 100)
     assert (lift.iterations, lift.trajectories, lift.n_envs) == (40, 30, 10)
-    assert dapg.config_for("cpu", "robosuite/lift", True).iterations == 15
-    assert dapg.config_for("paper", "robosuite/lift", False) == dapg.CONFIGS[("paper", "state")]
+    assert dapg_config.config_for("cpu", "robosuite/lift", True).iterations == 15
+    assert dapg_config.config_for("paper", "robosuite/lift", False) == dapg_config.CONFIGS[("paper", "state")]

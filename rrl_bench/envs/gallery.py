@@ -26,7 +26,7 @@ def sample_seeds(seed: int, n: int) -> list[int]:
 
 def render_rows(task_id: str, conditions, n: int = 4, size: int = 128, seed: int = 0):
     """Frames[row][col] (n_cams, H, W, 3) and the sampled parameters of every cell."""
-    from rrl_bench.tasks import make  # late: tasks imports this package
+    from rrl_bench.envs.factory import make
 
     seeds = sample_seeds(seed, n)
     frames, params = [], []
