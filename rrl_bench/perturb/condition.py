@@ -12,6 +12,8 @@ from rrl_bench.perturb.params import Params
 from rrl_bench.perturb.presets import DEFAULT_SEVERITY, SEVERITIES, Preset, load_presets, resolve
 from rrl_bench.perturb.scene import Scene, add_rig
 from rrl_bench.perturb.textures import add_texture_bank
+from rrl_bench.tasks.simulator import Simulator
+from rrl_bench.tasks.spec import TaskSpec
 
 
 class UnknownConditionError(ValueError):
@@ -46,11 +48,13 @@ class Condition:
     def sensor(self) -> bool:
         return any(not KINDS[k].visual for k, _ in self.components)
 
-    def edit_spec(self, spec: mujoco.MjSpec, task) -> None:
+    # Condition and ActiveCondition satisfy rrl_bench.tasks.condition's TaskCondition and
+    # BoundCondition protocols (what TaskEnv calls), structurally: tasks never imports this.
+    def edit_spec(self, spec: mujoco.MjSpec, task: TaskSpec) -> None:
         add_rig(spec)
         add_texture_bank(spec)
 
-    def attach(self, sim, task) -> "ActiveCondition":
+    def attach(self, sim: Simulator, task: TaskSpec) -> ActiveCondition:
         return ActiveCondition(self, sim, task)
 
     def describe(self) -> dict:
@@ -93,7 +97,7 @@ class ActiveCondition:
     on_proprio(x, rng): the sensor kinds, in order; visual kinds leave proprio alone.
     """
 
-    def __init__(self, condition: Condition, sim, task):
+    def __init__(self, condition: Condition, sim: Simulator, task: TaskSpec):
         self.condition = condition
         self.scene = Scene(sim, task) if condition.components else None
         self.components = [(kind, KINDS[kind].impl(params, self.scene)) for kind, params in condition.components]

@@ -19,6 +19,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from rrl_bench.tasks.simulator import Simulator
+from rrl_bench.tasks.spec import TaskSpec
+
 RIG_BODY = "rrl_distractors"
 SLOT_PREFIX = "rrl_distractor_"
 N_SLOTS = 4  # most objects any preset may inject at once (random_object.count <= N_SLOTS)
@@ -45,7 +48,7 @@ def add_rig(spec: mujoco.MjSpec) -> None:
 class Scene:
     """One simulator's model as the visual perturbations see it."""
 
-    def __init__(self, sim, task):
+    def __init__(self, sim: Simulator, task: TaskSpec):
         self.sim, self.task = sim, task
         self.model, self.data = sim.model, sim.data
         m = self.model

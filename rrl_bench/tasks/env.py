@@ -15,7 +15,7 @@ import numpy as np
 from gymnasium import spaces
 
 from rrl_bench.util import seeding
-from rrl_bench.perturb import Condition
+from rrl_bench.tasks.condition import BARE, TaskCondition
 from rrl_bench.tasks.spec import TaskSpec
 
 DEFAULT_SHADOW_SIZE = 1024  # chosen by measurement: see README "Render quality"
@@ -48,7 +48,9 @@ def _close_open_renderers() -> None:
 class TaskEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"]}
 
-    def __init__(self, task: TaskSpec, sim, condition: Condition, *, image_size: int = 84,
+    # condition: any TaskCondition (perturb.Condition in practice, paired by rrl_bench.envs.make);
+    # BARE, the default, is the task as built, for code below the perturbation layer.
+    def __init__(self, task: TaskSpec, sim, condition: TaskCondition = BARE, *, image_size: int = 84,
                  pixels: bool = True, shadow_size: int = DEFAULT_SHADOW_SIZE, horizon: int | None = None):
         self.task, self.sim, self.condition = task, sim, condition
         self.active_condition = condition.attach(sim, task)

@@ -21,7 +21,8 @@ def _adroit(name, horizon, cameras, added, color_targets, success_steps, desc):
 def _robosuite(name, env, horizon, color_targets, desc):
     return TaskSpec(
         id=f"robosuite/{name}", family="robosuite", description=desc,
-        backend=f"robosuite 1.5.2 {env} (Panda, OSC_POSE, 20 Hz)", horizon=horizon, cameras=("agentview",),
+        backend=f"robosuite 1.5.2 {env} (Panda, OSC_POSE, 20 Hz)", upstream=env,
+        horizon=horizon, cameras=("agentview",),
         metric="success", success_steps=0, color_targets=color_targets,
         tags=("robosuite", "manipulation", "panda", "demos"),
     )
@@ -30,7 +31,8 @@ def _robosuite(name, env, horizon, color_targets, desc):
 def _dmc(domain, task, repeat, camera, joints, color_targets, desc):
     return TaskSpec(
         id=f"dmc/{domain.replace('ball_in_cup', 'cup')}-{task}", family="dmc", description=desc,
-        backend=f"dm_control 1.0.28 suite {domain}/{task}", horizon=1000 // repeat, cameras=(camera,),
+        backend=f"dm_control 1.0.28 suite {domain}/{task}", dmc_task=(domain, task), horizon=1000 // repeat,
+        cameras=(camera,),
         metric="return", action_repeat=repeat, proprio_joints=joints, color_targets=color_targets,
         tags=("dmc", "locomotion" if domain in ("cheetah", "walker") else "control"),
     )
@@ -50,13 +52,15 @@ TASKS: dict[str, TaskSpec] = {t.id: t for t in [
     ), ("Object",), 25, "Pick up the ball and move it to the target position"),
     TaskSpec(
         id="mjrl/peg-insertion", family="mjrl", description="Sawyer arm inserts a peg into a hole in a box",
-        backend=_SAWYER.format("peg-insert-side-v3"), horizon=200, cameras=("front",), added_cameras=_SAWYER_RIG,
+        backend=_SAWYER.format("peg-insert-side-v3"), upstream="peg-insert-side-v3",
+        horizon=200, cameras=("front",), added_cameras=_SAWYER_RIG,
         metric="success", success_steps=0, color_targets=("peg", "box"),
         tags=("mjrl", "metaworld", "manipulation", "sawyer", "demos"),
     ),
     TaskSpec(
         id="mjrl/reacher", family="mjrl", description="Sawyer arm moves its end effector to a goal position",
-        backend=_SAWYER.format("reach-v3"), horizon=150, cameras=("front",), added_cameras=_SAWYER_RIG,
+        backend=_SAWYER.format("reach-v3"), upstream="reach-v3",
+        horizon=150, cameras=("front",), added_cameras=_SAWYER_RIG,
         metric="success", success_steps=0, color_targets=("obj", "goal"),
         tags=("mjrl", "metaworld", "reaching", "sawyer", "demos"),
     ),

@@ -19,7 +19,7 @@ class TaskSpec:
     id: str
     family: str  # "adroit" | "mjrl" | "dmc" | "robosuite"
     description: str
-    backend: str  # which upstream environment implements it
+    backend: str  # which upstream environment implements it, for people (listings, demo hashes); never parsed
     horizon: int  # control steps per episode (after action repeat)
     cameras: tuple[str, ...]  # the rig rendered into obs["pixels"], in order
     metric: str  # "success" (percent of episodes) or "return"
@@ -29,6 +29,16 @@ class TaskSpec:
     color_targets: tuple[str, ...] = ()  # bodies, geoms or sites whose colour object-color changes
     proprio_joints: tuple[str, ...] = ()  # explicit joint list (DMC); families may derive it
     tags: tuple[str, ...] = field(default=())
+    # What the simulator builds, as data (`backend` says the same in words):
+    upstream: str = ""  # mjrl: Meta-World's ALL_V3_ENVIRONMENTS key; robosuite: its REGISTERED_ENVS key
+    dmc_task: tuple[str, str] | None = None  # dmc: (domain, task) for dm_control.suite.load
+
+    def __post_init__(self):
+        # a missing name would otherwise surface only when the simulator is first built
+        if self.family in ("mjrl", "robosuite") and not self.upstream:
+            raise ValueError(f"task {self.id!r}: family {self.family} needs `upstream`")
+        if self.family == "dmc" and not self.dmc_task:
+            raise ValueError(f"task {self.id!r}: family dmc needs `dmc_task` (domain, task)")
 
     def describe(self) -> dict:
         return {
