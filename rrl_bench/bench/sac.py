@@ -30,6 +30,7 @@ from rrl_bench.bench.encoders import machine
 from rrl_bench.core.methods import get_method
 from rrl_bench.core.profiles import PROFILES
 from rrl_bench.core.store import RunSpec, RunStore
+from rrl_bench.run.shared_inputs import prepare
 from rrl_bench.tasks import get_task
 from rrl_bench.envs.factory import make
 
@@ -154,6 +155,7 @@ def learn_command(task, method, profile, sim_steps, seeds, eval_episodes, store,
     out = []
     for seed in [int(s) for s in seeds.split(",")]:
         ctx = _ctx(root, task, method, profile, encoder_weights if get_method(method).encoder else "none", seed)
+        prepare([ctx.spec], root, progress=False, threads=threads)  # a Fixed RAD Encoder's source run, as `run` does
         t0 = time.perf_counter()
         agent = sac.train(ctx, {"total_steps": env_steps, "checkpoint_every": max(1, env_steps // 5),
                                 "log_every": max(1, env_steps // 25)})

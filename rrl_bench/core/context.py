@@ -47,6 +47,15 @@ class RunContext:
     run_dir: Path
     device: str = "cpu"
     progress: ProgressFn = field(default=lambda phase, done, total: None)
+    # CPU threads this run may use: the executor's per-run share (None: the run was not given
+    # one; each trainer then keeps its own default)
+    threads: int | None = None
+
+    def env_kwargs(self, pixels: bool, condition: str | None = None) -> dict:
+        """Keyword arguments of rrl_bench.envs.factory.make for this run's envs (default: the
+        training condition, with the method's reward)."""
+        return env_kwargs(self.task, self.profile, condition or self.method.train_condition, pixels,
+                          reward=self.method.reward)
 
     @property
     def store(self) -> RunStore:
@@ -77,5 +86,22 @@ class RunContext:
             return list(csv.DictReader(f))
 
 
-def cpu_threads() -> int:
-    return int(os.environ.get("RRL_BENCH_THREADS", "0")) or max(1, (os.cpu_count() or 1))
+def env_kwargs(task: TaskSpec, profile: Profile, condition: str, pixels: bool, reward: str | None = None) -> dict:
+    """make() keyword arguments for a task at a profile's render settings and horizon; without a
+    reward, the task's default one (what evaluation uses)."""
+    kwargs = dict(task_id=task.id, condition=condition, image_size=profile.image_size, pixels=pixels)
+    if reward is not None:
+        kwargs["reward"] = reward
+    return {**kwargs, "shadow_size": profile.shadow_size, "horizon": profile.horizon(task.horizon)}
+
+
+def threads_from_env() -> int | None:
+    """RRL_BENCH_THREADS, read once where a run starts (executors): a user's
+    `RRL_BENCH_THREADS=1 rrl-bench run ...` keeps working. None when unset or empty."""
+    text = os.environ.get("RRL_BENCH_THREADS", "").strip()
+    return int(text) or None if text else None
+
+
+def cpu_threads(threads: int | None = None) -> int:
+    """The run's thread share, else every core."""
+    return threads or max(1, (os.cpu_count() or 1))

@@ -10,6 +10,7 @@ import time
 import numpy as np
 
 from rrl_bench.util import seeding
+from rrl_bench.core.context import env_kwargs
 from rrl_bench.envs.lockstep import Layout, choose_layout, pool_for, run_chunks
 from rrl_bench.core.profiles import EVAL_BASE_SEED, Profile
 from rrl_bench.tasks.spec import TaskSpec, episode_success
@@ -41,8 +42,7 @@ def evaluate(agent, task: TaskSpec, condition: str, n_episodes: int, profile: Pr
                                chunks=-(-n_episodes // n_envs))
         if not agent.needs_pixels:
             layout = Layout("simple", 0, None, "default")
-    make_kwargs = dict(task_id=task.id, condition=condition, image_size=profile.image_size, pixels=agent.needs_pixels,
-                       shadow_size=profile.shadow_size, horizon=profile.horizon(task.horizon))
+    make_kwargs = env_kwargs(task, profile, condition, agent.needs_pixels)  # the task's default reward
     finished, t_act, t0 = [0], [0.0], time.perf_counter()
 
     def chunk(batch: list[int]):

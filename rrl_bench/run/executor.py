@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 import rrl_bench
 from rrl_bench.util.procs import die_with_parent, worker_init
+from rrl_bench.core.context import threads_from_env
 from rrl_bench.core.methods import get_method
 from rrl_bench.util.progress import on_terminal
 from rrl_bench.run.runner import collect, run_one
@@ -88,11 +89,21 @@ def _queue_progress(q):
 
 
 def _pool_run(spec, conditions, episodes, root, q, threads):
-    os.environ.setdefault("RRL_BENCH_THREADS", str(threads))  # workers share the cores, not oversubscribe them
+    # workers share the cores, not oversubscribe them; the variable is for what runs below the
+    # run context (env layouts, sampler processes)
+    os.environ["RRL_BENCH_THREADS"] = str(threads)
     try:
-        return run_one(spec, conditions, episodes, root, progress=_queue_progress(q))
+        return run_one(spec, conditions, episodes, root, progress=_queue_progress(q), threads=threads)
     except KeyboardInterrupt:  # Ctrl-C, or the driver died: run_one marked the run interrupted
         os._exit(130)  # leave now; a pool worker would otherwise go on to the next queued run
+
+
+def run_threads(workers: int) -> int | None:
+    """Each run's CPU share under the local executor: RRL_BENCH_THREADS if the user set it (read
+    here, where runs start), else the cores split over the pool's workers (None: one run at a
+    time, nothing to split)."""
+    share = threads_from_env()
+    return share or (max(1, (os.cpu_count() or 1) // workers) if workers > 1 else None)
 
 
 def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, board: ProgressBoard) -> dict[str, str]:
@@ -102,7 +113,7 @@ def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, 
     if workers <= 1:
         for spec in todo:
             try:
-                run_one(spec, *args, progress=board.update)
+                run_one(spec, *args, progress=board.update, threads=threads_from_env())
             except Exception as exc:
                 failures[spec.run_id] = f"{type(exc).__name__}: {exc}"
             board.finish(spec.label)
@@ -125,7 +136,7 @@ def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, 
         thread.start()
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_init,
                                  initargs=(os.getpid(),)) as pool:
-            threads = max(1, (os.cpu_count() or 1) // workers)
+            threads = run_threads(workers)
             futures = {pool.submit(_pool_run, spec, *args, q, threads): spec for spec in todo}
             try:
                 for fut in as_completed(futures):
@@ -188,7 +199,9 @@ def run_suite(suite: Suite, store_root: str = "runs", workers: int = 1, encoder_
     workers = max(1, min(parse_workers(workers), len(todo)))
     t0 = time.time()
     try:
-        prepare(todo, store.root, workers=workers, progress=progress)  # once, before runs fan out
+        # once, before runs fan out; a Ray task trains a Fixed RAD source where it runs (its device)
+        prepare(todo, store.root, workers=workers, progress=progress, threads=run_threads(workers),
+                rad_sources=executor == "local")
         if executor == "local":
             failures = run_local(todo, suite, store, workers, board)
         elif executor == "ray":

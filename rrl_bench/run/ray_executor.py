@@ -33,6 +33,7 @@ from pathlib import Path, PurePosixPath
 
 import rrl_bench
 from rrl_bench.run.runner import run_one
+from rrl_bench.run.shared_inputs import RadSourceInput, shared_inputs
 from rrl_bench.core.store import RunSpec, RunStore
 from rrl_bench.util.files import atomic_write_text, read_json
 from rrl_bench.run.suites import Suite
@@ -128,10 +129,15 @@ def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store
 
     progress = _throttled(sink, spec.run_id) if sink is not None else None
     try:
-        run_one(spec, conditions, eval_episodes, str(scratch), progress=progress, device=device)
+        for need in shared_inputs(spec):  # the driver left these to the task: trained on its device
+            if isinstance(need, RadSourceInput):
+                need.build(scratch, 1, progress=False, device=device, threads=threads)
+        run_one(spec, conditions, eval_episodes, str(scratch), progress=progress, device=device, threads=threads)
     except Exception as exc:
         out["error"] = f"{type(exc).__name__}: {exc}"
         out["traceback"] = traceback.format_exc(limit=8)
+        if not (run_dir / "status.json").exists():  # failed before run_one began (a RAD source)
+            RunStore(scratch).set_status(spec, "failed", error=out["error"], traceback=out["traceback"])
     out["status"] = read_json(run_dir / "status.json")
     for path in _result_files(run_dir):
         rel = path.relative_to(run_dir).as_posix()

@@ -22,19 +22,21 @@ from rrl_bench.tasks import get_task
 
 
 def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root: str,
-            progress=None, device: str = "cpu") -> dict:
-    """Train and evaluate one run; returns its result record. Finished parts are reused."""
+            progress=None, device: str = "cpu", threads: int | None = None) -> dict:
+    """Train and evaluate one run; returns its result record. Finished parts are reused.
+
+    threads: the run's CPU share, from the executor (None: not given; torch keeps its default)."""
     progress = progress or (lambda label, phase, done, total: None)
-    if os.environ.get("RRL_BENCH_THREADS"):  # set by the Ray executor to the run's CPUs
+    if threads:
         import torch
 
-        torch.set_num_threads(int(os.environ["RRL_BENCH_THREADS"]))
+        torch.set_num_threads(threads)
     store = RunStore(store_root)
     before = store.status(spec)  # a finished run keeps its training record; new conditions only add evaluations
     was_done = before.get("state") == "done" and (store.run_dir(spec) / "provenance.json").exists()
     run_dir = store.begin(spec)
     method, task, profile = get_method(spec.method), get_task(spec.task), PROFILES[spec.profile]
-    ctx = RunContext(spec, method, task, profile, run_dir, device=device,
+    ctx = RunContext(spec, method, task, profile, run_dir, device=device, threads=threads,
                      progress=lambda phase, done, total: progress(spec.label, phase, done, total))
     try:
         t0 = time.perf_counter()

@@ -2,8 +2,9 @@
 check that a checkpoint was trained under the config it is resumed with."""
 from __future__ import annotations
 
-import json
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
+
+from rrl_bench.algos import run_loop
 
 
 @dataclass(frozen=True)
@@ -73,17 +74,9 @@ def config_for(profile: str, task_id: str, pixels: bool) -> DAPGConfig:
 
 def config_record(cfg: DAPGConfig) -> dict:
     """The config as a checkpoint stores it (JSON types: tuples become lists)."""
-    return json.loads(json.dumps(asdict(cfg)))
+    return run_loop.config_record(cfg)
 
 
 def check_config(path, state: dict, cfg: DAPGConfig) -> None:
-    """A run id does not hash the algorithm's config: refuse to continue a checkpoint trained
-    under another one (older checkpoints carry none and are taken as they are)."""
-    saved = state.get("config")
-    if saved is None:
-        return
-    changed = {k: (saved.get(k), v) for k, v in config_record(cfg).items() if saved.get(k) != v}
-    if changed:
-        diff = ", ".join(f"{k} {a} -> {b}" for k, (a, b) in sorted(changed.items()))
-        raise ValueError(f"{path} was trained under another DAPG config ({diff}); "
-                         f"remove {path.parent} to train this run again")
+    """Refuse to continue a checkpoint trained under another config (see run_loop.check_config)."""
+    run_loop.check_config(path, state.get("config"), cfg, "DAPG")

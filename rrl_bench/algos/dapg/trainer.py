@@ -14,7 +14,6 @@ The update follows the code behind the paper (mjrl's DAPG), step by step:
 from __future__ import annotations
 
 import json
-import time
 from dataclasses import asdict
 
 import numpy as np
@@ -30,6 +29,7 @@ from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.algos.dapg.npg import npg_step, surrogate_gradient
 from rrl_bench.algos.dapg.observations import ObservationPipeline
 from rrl_bench.algos.features import build_feature_encoder
+from rrl_bench.algos.run_loop import IterationLoop
 from rrl_bench.algos.dapg.sampler import LockstepSampler
 from rrl_bench.envs.lockstep import choose_layout
 from rrl_bench.tasks.spec import episode_success
@@ -111,11 +111,6 @@ def _atomic_save_npz(path, **arrays):
         np.savez(tmp, **arrays)
 
 
-def _atomic_torch_save(path, obj):
-    with atomic_path(path) as tmp:
-        torch.save(obj, tmp)
-
-
 def probe_obs_dim(make_kwargs: dict, pipeline: ObservationPipeline) -> int:
     from rrl_bench.envs.factory import make
 
@@ -126,78 +121,54 @@ def probe_obs_dim(make_kwargs: dict, pipeline: ObservationPipeline) -> int:
 
 
 def train(ctx: RunContext) -> PolicyAgent:
-    algo = ctx.method.algorithm  # "dapg" | "npg" | "bc"
-    seed = ctx.spec.seed
+    algo, seed = ctx.method.algorithm, ctx.spec.seed  # algo: "dapg" | "npg" | "bc"
     pipeline = build_pipeline(ctx)
     cfg = config_for(ctx.profile.name, ctx.task.id, pipeline.needs_pixels)
-    horizon = ctx.profile.horizon(ctx.task.horizon)
-    make_kwargs = dict(task_id=ctx.task.id, condition=ctx.method.train_condition, image_size=ctx.profile.image_size,
-                       pixels=pipeline.needs_pixels, reward=ctx.method.reward, shadow_size=ctx.profile.shadow_size,
-                       horizon=horizon)
+    make_kwargs = ctx.env_kwargs(pixels=pipeline.needs_pixels)
     iterations = 0 if algo == "bc" else cfg.iterations
     layout = choose_layout(pixels=pipeline.needs_pixels, workers=cfg.workers,  # results do not depend on it
-                           frames=iterations * cfg.trajectories * horizon, chunks=-(-cfg.trajectories // cfg.n_envs))
+                           frames=iterations * cfg.trajectories * make_kwargs["horizon"],
+                           chunks=-(-cfg.trajectories // cfg.n_envs))
     extra = {"algorithm": algo, "config": asdict(cfg), "sampler": layout.describe(cfg.n_envs)}
-    final, ckpt = ctx.train_dir / "final.pt", ctx.train_dir / "checkpoint.pt"
-
-    # 1. behaviour cloning warm start (or a resumed policy)
     demo_obs = demo_act = None
     if ctx.method.demos:
         demo_obs, demo_act, extra["demos"] = demo_pairs(ctx, pipeline, cfg.n_demos)
     obs_dim = demo_obs.shape[1] if demo_obs is not None else probe_obs_dim(make_kwargs, pipeline)
-    act_dim = int(np.prod(_action_shape(ctx.task.id)))
-    policy = GaussianMLP(obs_dim, act_dim, cfg.policy_hidden, min_log_std=cfg.min_log_std, seed=seed)
+    policy = GaussianMLP(obs_dim, int(np.prod(_action_shape(ctx.task.id))), cfg.policy_hidden,
+                         min_log_std=cfg.min_log_std, seed=seed)
     baseline = ValueBaseline(obs_dim, cfg.vf_hidden, batch_size=cfg.vf_batch, epochs=cfg.vf_epochs, seed=seed)
-    if final.exists():
-        state = torch.load(final, weights_only=True)
-        check_config(final, state, cfg)
-        policy.load_state_dict(state["policy"])
-        _restore_bc(extra, state)
+    loop = IterationLoop(ctx, iterations, cfg.checkpoint_every, check=lambda path, state: check_config(path, state, cfg),
+                         snapshot=lambda k, curve_len: _state(policy, baseline, k, curve_len, cfg, extra.get("bc")))
+    if (state := loop.finished()) is not None:
+        _restore(state, policy, None, extra)
         return PolicyAgent(policy, pipeline, extra)
-    curve, start = [], 0
-    if ckpt.exists():
-        state = torch.load(ckpt, weights_only=True)
-        check_config(ckpt, state, cfg)
-        policy.load_state_dict(state["policy"])
-        baseline.load_state_dict(state["baseline"])
-        baseline.optim.load_state_dict(state["vf_optim"])
-        start = int(state["iteration"])
-        curve = ctx.read_curve()[: int(state["curve_len"])]
-        _restore_bc(extra, state)
+
+    # 1. behaviour cloning warm start (or the policy of the checkpoint resumed)
+    if (state := loop.resume()) is not None:
+        _restore(state, policy, baseline, extra)
     elif demo_obs is not None:
         extra["bc"] = behaviour_clone(policy, demo_obs, demo_act, cfg.bc_epochs, cfg.bc_batch, cfg.bc_lr, seed)
-        _atomic_torch_save(ckpt, _state(policy, baseline, 0, 0, cfg, extra.get("bc")))
+        loop.checkpoint(0)
 
-    # 2. natural policy gradient iterations
+    # 2. natural policy gradient iterations: sample, update, end of iteration
     sampler = LockstepSampler(make_kwargs, cfg.n_envs, layout=layout) if iterations else None
-    samples = int(curve[-1]["samples"]) if curve else 0
+    demos = (demo_obs, demo_act) if algo == "dapg" else (None, None)
+    samples = int(loop.curve.last("samples", 0))
     try:
-        for k in range(start, iterations):
-            t_iter = time.perf_counter()
-            before = sampler.times.as_dict()
+        for k in loop.iterations_left(clocks=lambda: sampler.times.as_dict()):
             paths = sampler.sample(cfg.trajectories, lambda x, rngs, n: _explore(policy, x, rngs), pipeline, seed, k)
-            t_update = time.perf_counter()
-            stats = dapg_update(policy, baseline, paths, cfg, k, demo_obs if algo == "dapg" else None,
-                                demo_act if algo == "dapg" else None, seed)
-            update_s = time.perf_counter() - t_update
+            with loop.timed("update_s"):
+                stats = dapg_update(policy, baseline, paths, cfg, k, *demos, seed)
             samples += sum(len(p.rewards) for p in paths)
-            after = sampler.times.as_dict()
-            curve.append({
+            loop.end_iteration(k, {
                 "iteration": k + 1, "samples": samples,
                 "success_pct": 100.0 * float(np.mean([episode_success(ctx.task, int(p.goals.sum())) for p in paths])),
                 "mean_return": float(np.mean([p.rewards.sum() for p in paths])),
-                **{key: round(after[key] - before[key], 4) for key in after},
-                "update_s": round(update_s, 4), "iteration_s": round(time.perf_counter() - t_iter, 4),
-                **{key: round(v, 6) for key, v in stats.items()},
-            })
-            ctx.write_curve(curve)
-            ctx.progress("train", k + 1, iterations)
-            if (k + 1) % cfg.checkpoint_every == 0 or k + 1 == iterations:
-                _atomic_torch_save(ckpt, _state(policy, baseline, k + 1, len(curve), cfg, extra.get("bc")))
+                **loop.seconds(), **{key: round(v, 6) for key, v in stats.items()}})
     finally:
         if sampler is not None:
             sampler.close()
-    _atomic_torch_save(final, _state(policy, baseline, iterations, len(curve), cfg, extra.get("bc")))
+    loop.finish()
     return PolicyAgent(policy, pipeline, extra)
 
 
@@ -209,8 +180,13 @@ def _state(policy, baseline, iteration, curve_len, cfg: DAPGConfig, bc: dict | N
     return state
 
 
-def _restore_bc(extra: dict, state: dict) -> None:
-    """Put the BC record a checkpoint carries back into the provenance (older ones carry none)."""
+def _restore(state: dict, policy, baseline, extra: dict) -> None:
+    """Load a checkpoint's networks (the value baseline and its optimizer unless None), and put
+    the BC record it carries back into the provenance (older ones carry none)."""
+    policy.load_state_dict(state["policy"])
+    if baseline is not None:
+        baseline.load_state_dict(state["baseline"])
+        baseline.optim.load_state_dict(state["vf_optim"])
     if "bc" in state:
         extra["bc"] = {k: float(v) for k, v in state["bc"].items()}
 

@@ -2,14 +2,15 @@
 
     train(ctx) -> SacAgent
 
-The method record's `variant` option picks what differs; everything else is shared:
+The method record's `variant` option picks what differs (the VARIANTS table); everything
+else is shared:
   ferm       pixels + proprio, conv encoder trained by the critic, random-crop
              augmentation, demos pre-filled into the replay buffer (tasks with an
              expert; DMC has none), CURL warm-up of the encoder before SAC updates
   rad        pixels, conv encoder, random-crop augmentation
   fixed-rad  pixels through a frozen conv encoder taken from a RAD run on
-             dmc/cartpole-swingup (same seed, profile and code version; trained first if
-             missing). encoder_weights "random" freezes a random encoder instead, a path
+             dmc/cartpole-swingup (same seed, profile and code version), prepared before
+             the run starts (rrl_bench.run.shared_inputs). encoder_weights "random" freezes a random encoder instead, a path
              loads encoder weights from a file (an `encoder.pt` of a final checkpoint);
              suites record "none" for encoder-free methods, which means the RAD run.
   features   frozen encoder features (ResNet34 by default), frame stack 3 (SAC+RRL)
@@ -19,9 +20,8 @@ rrl_bench.algos.sac.checkpoint (periodic ones carry the replay buffer).
 """
 from __future__ import annotations
 
-import os
 import time
-from dataclasses import replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +31,8 @@ from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from rrl_bench.core.context import RunContext, cpu_threads
+from rrl_bench.core.context import RunContext
+from rrl_bench.algos.run_loop import Curve, check_config, config_record, deltas
 from rrl_bench.algos.sac import demos as sac_demos
 from rrl_bench.algos.sac.buffer import FrameReplayBuffer
 from rrl_bench.algos.sac.checkpoint import Checkpointer
@@ -43,7 +44,25 @@ from rrl_bench.tasks.spec import episode_success
 from rrl_bench.envs.factory import make
 from rrl_bench.util.locks import locked
 
-VARIANTS = ("ferm", "rad", "fixed-rad", "features", "state")
+
+@dataclass(frozen=True)
+class Variant:
+    """What one SAC-family method changes; everything else is shared."""
+    name: str
+    kind: str                  # what the networks see: "pixels" | "features" | "state"
+    crop: bool = False         # random-crop augmentation of the stored frames
+    demos: bool = False        # pre-fill the method's demos into the replay buffer (tasks with an expert)
+    contrastive: bool = False  # CURL warm-up of the encoder before SAC updates
+    frozen: str | None = None  # frozen encoder: "features" (a feature encoder), "rad" (a RAD run's conv encoder)
+
+
+VARIANTS: dict[str, Variant] = {v.name: v for v in (
+    Variant("ferm", "pixels", crop=True, demos=True, contrastive=True),
+    Variant("rad", "pixels", crop=True),
+    Variant("fixed-rad", "pixels", crop=True, frozen="rad"),
+    Variant("features", "features", frozen="features"),
+    Variant("state", "state"),
+)}
 FIXED_RAD_SOURCE = ("dmc/cartpole-swingup", "RAD")  # the paper's Fixed RAD Encoder is trained on cartpole
 PHASES = ("simulate", "render", "encode", "update")
 
@@ -86,19 +105,21 @@ def _policy_kwargs(cfg: SacConfig, view: ObservationView, frozen: bool) -> dict:
     return kwargs
 
 
-def _new_model(ctx: RunContext, cfg: SacConfig, variant: str, view: ObservationView, vec_env, horizon: int) -> RadSAC:
+def _new_model(ctx: RunContext, cfg: SacConfig, variant: Variant | str, view: ObservationView, vec_env,
+               horizon: int) -> RadSAC:
+    variant = VARIANTS[variant] if isinstance(variant, str) else variant  # benchmarks pass the name
     return RadSAC(
         RadPolicy, vec_env, learning_rate=cfg.lr, buffer_size=cfg.buffer_size, learning_starts=cfg.learning_starts,
         batch_size=cfg.batch_size, tau=cfg.critic_tau, gamma=cfg.gamma, train_freq=1,
         gradient_steps=cfg.gradient_steps, ent_coef=f"auto_{cfg.init_temperature}", target_entropy="auto",
         replay_buffer_class=FrameReplayBuffer,
         replay_buffer_kwargs={"stack_key": view.stack_key, "frame_stack": cfg.frame_stack,
-                              "crop_size": cfg.crop_size if view.stack_key == "pixels" else None,
+                              "crop_size": cfg.crop_size if variant.crop else None,
                               "min_episode_length": horizon, "seed": ctx.spec.seed},
-        policy_kwargs=_policy_kwargs(cfg, view, frozen=variant == "fixed-rad"),
+        policy_kwargs=_policy_kwargs(cfg, view, frozen=variant.frozen == "rad"),
         actor_update_freq=cfg.actor_update_freq, target_update_freq=cfg.target_update_freq,
         encoder_tau=cfg.encoder_tau, alpha_lr=cfg.alpha_lr, alpha_beta=cfg.alpha_beta,
-        contrastive_steps=cfg.contrastive_steps if variant == "ferm" else 0, update_every=cfg.train_freq,
+        contrastive_steps=cfg.contrastive_steps if variant.contrastive else 0, update_every=cfg.train_freq,
         seed=ctx.spec.seed, device=ctx.device, verbose=0)
 
 
@@ -115,23 +136,26 @@ def fixed_rad_weights(ctx: RunContext) -> tuple[dict | None, dict]:
         if not path.is_file():
             raise FileNotFoundError(f"Fixed RAD Encoder: encoder weights file {path} does not exist")
         return torch.load(path, weights_only=True), {"weights": "file", "source": str(path)}
-    from rrl_bench.core.methods import get_method
-    from rrl_bench.tasks import get_task
-
-    task_id, method_id = FIXED_RAD_SOURCE
-    store = ctx.store
-    spec = replace(ctx.spec, task=task_id, method=method_id)
-    path = Checkpointer(store.run_dir(spec) / "train").latest("final")
-    if path is None:  # train the source run first, in its own run directory
-        source = RunContext(spec, get_method(method_id), get_task(task_id), ctx.profile, store.begin(spec),
-                            device=ctx.device, progress=lambda phase, d, n: ctx.progress(f"RAD source {phase}", d, n))
-        train(source)
-        if store.status(spec).get("state") != "done":
-            store.set_status(spec, "trained", note=f"trained for Fixed RAD Encoder run {ctx.spec.run_id}; "
-                                                    "not evaluated yet")
-        path = Checkpointer(store.run_dir(spec) / "train").latest("final")
+    spec = fixed_rad_source(ctx.spec)
+    path = Checkpointer(ctx.store.run_dir(spec) / "train").latest("final")
+    if path is None:  # the driver trains it first (rrl_bench.run.shared_inputs), never a trainer
+        raise FileNotFoundError(f"Fixed RAD Encoder: the source run {spec.label} ({spec.run_id}) has not finished "
+                                f"training in {ctx.store.root}; prepare it first (rrl_bench.run.shared_inputs)")
     return torch.load(path / "encoder.pt", weights_only=True), {
-        "weights": "rad", "source_run": spec.run_id, "source_task": task_id}
+        "weights": "rad", "source_run": spec.run_id, "source_task": spec.task}
+
+
+def fixed_rad_source(spec):
+    """The RAD run whose encoder a Fixed RAD Encoder run freezes: same seed, profile, encoder
+    weights and code version, on FIXED_RAD_SOURCE's task."""
+    task_id, method_id = FIXED_RAD_SOURCE
+    return replace(spec, task=task_id, method=method_id)
+
+
+def needs_rad_source(method, encoder_weights: str) -> bool:
+    """Whether a run of this method reads a RAD source run (a random or file encoder does not)."""
+    variant = VARIANTS.get(method.option("variant")) if method.algorithm == "sac" else None
+    return variant is not None and variant.frozen == "rad" and str(encoder_weights) in ("none", "imagenet")
 
 
 def _install_encoder(model: RadSAC, state: dict | None) -> None:
@@ -147,12 +171,43 @@ def _install_encoder(model: RadSAC, state: dict | None) -> None:
 
 
 # -- the run loop's bookkeeping ----------------------------------------------------------
+@dataclass
+class LoopState:
+    """The run loop's state, saved as state.json in each checkpoint (the keys older
+    checkpoints have; `config` is new, `summary` only in final checkpoints)."""
+    episode: int = 0  # the train env's episode counter
+    episodes: int = 0  # episodes logged in curve rows
+    rows: list = field(default_factory=list)  # the learning curve
+    pending: list = field(default_factory=list)  # finished episodes not in a row yet
+    last_row: int = 0  # env steps at the last curve row
+    last_ckpt: int = 0  # env steps at the last periodic checkpoint
+    seconds_base: dict = field(default_factory=dict)  # seconds of earlier processes and the demo pre-fill
+    row_totals: dict = field(default_factory=dict)  # cumulative seconds at the last row
+    demos: dict | None = None  # the demo pre-fill's record
+    rad_source: dict | None = None  # where a Fixed RAD Encoder's frozen encoder came from
+    config: dict | None = None  # the SacConfig trained under (older checkpoints: none, taken as they are)
+    summary: dict | None = None
+
+    @classmethod
+    def load(cls, path: Path) -> "LoopState":
+        saved = Checkpointer.state(path)
+        return cls(**{f.name: saved[f.name] for f in fields(cls) if f.name in saved})
+
+    def to_json(self) -> dict:
+        out = asdict(self)
+        if out["summary"] is None:  # periodic checkpoints never had one
+            del out["summary"]
+        return out
+
+
 class RunCallback(BaseCallback):
     """At episode ends: learning-curve rows and periodic checkpoints."""
 
-    def __init__(self, ctx: RunContext, cfg: SacConfig, ckpt: Checkpointer, train_env: SacTrainEnv, state: dict):
+    def __init__(self, ctx: RunContext, cfg: SacConfig, ckpt: Checkpointer, train_env: SacTrainEnv,
+                 state: LoopState):
         super().__init__()
         self.ctx, self.cfg, self.ckpt, self.env, self.s = ctx, cfg, ckpt, train_env, state
+        self.curve = Curve(ctx, cfg.total_steps, rows=state.rows)
         self._ended = False
         self._t0 = time.perf_counter()  # before learn(): its first env reset already renders
 
@@ -160,7 +215,7 @@ class RunCallback(BaseCallback):
         """Cumulative seconds per phase (and wall) over the whole run, resumes and demo replay
         included; rows report the difference to the previous row's totals."""
         live = {**self.env.seconds, "wall": time.perf_counter() - self._t0}  # this process only
-        base = self.s["seconds_base"]  # earlier processes, and the demo pre-fill
+        base = self.s.seconds_base  # earlier processes, and the demo pre-fill
         out = {k: base.get(k, 0.0) + live.get(k, 0.0) for k in ("simulate", "render", "encode", "wall")}
         out["update"] = self.model.update_seconds  # saved with the model, so already cumulative
         return out
@@ -179,41 +234,34 @@ class RunCallback(BaseCallback):
 
     def _boundary(self, final: bool) -> None:
         steps = int(self.model.num_timesteps)
-        self.s["pending"] += self.env.finished
+        self.s.pending += self.env.finished
         self.env.finished = []
-        if self.s["pending"] and (final or steps - self.s["last_row"] >= self.cfg.log_every):
+        if self.s.pending and (final or steps - self.s.last_row >= self.cfg.log_every):
             self._row(steps)
-        if not final and steps - self.s["last_ckpt"] >= self.cfg.checkpoint_every:
-            self.s["last_ckpt"] = steps
+        if not final and steps - self.s.last_ckpt >= self.cfg.checkpoint_every:
+            self.s.last_ckpt = steps
             self.save_periodic()
 
     def _row(self, steps: int) -> None:
-        eps, task = self.s["pending"], self.ctx.task
+        eps, task = self.s.pending, self.ctx.task
         totals = self.totals()
-        self.s["episodes"] += len(eps)
-        row = {"env_steps": steps, "sim_steps": steps * task.action_repeat, "episodes": self.s["episodes"],
+        self.s.episodes += len(eps)
+        row = {"env_steps": steps, "sim_steps": steps * task.action_repeat, "episodes": self.s.episodes,
                "return": round(float(np.mean([e["return"] for e in eps])), 6),
                "success": (round(100.0 * float(np.mean([episode_success(task, e["goal_steps"]) for e in eps])), 3)
                            if task.metric == "success" else ""),
-               "updates": int(self.model._n_updates)}
-        for k in (*PHASES, "wall"):
-            row[f"{k}_s"] = round(totals[k] - self.s["row_totals"].get(k, 0.0), 4)
-        self.s["row_totals"] = totals
-        self.s["rows"].append(row)
-        self.s["pending"], self.s["last_row"] = [], steps
-        self.ctx.write_curve(self.s["rows"])
-        self.ctx.progress("train", steps, self.cfg.total_steps)
+               "updates": int(self.model._n_updates),
+               **deltas(totals, self.s.row_totals, keys=(*PHASES, "wall"), suffix="_s")}
+        self.s.row_totals = totals
+        self.s.pending, self.s.last_row = [], steps
+        self.curve.add(row, steps)
 
     def save_periodic(self) -> None:
         # The env was just reset for the next episode, which has no steps yet: a resume resets it again.
         base = {k: v for k, v in self.totals().items() if k != "update"}
-        state = {**self.s, "episode": self.env.episode - 1, "seconds_base": base}
-        self.ckpt.save("periodic", int(self.model.num_timesteps), self.model, state, buffer=self.model.replay_buffer)
-
-
-def _fresh_state() -> dict:
-    return {"episode": 0, "episodes": 0, "rows": [], "pending": [], "last_row": 0, "last_ckpt": 0,
-            "seconds_base": {}, "row_totals": {}, "demos": None, "rad_source": None}
+        state = replace(self.s, episode=self.env.episode - 1, seconds_base=base)
+        self.ckpt.save("periodic", int(self.model.num_timesteps), self.model, state.to_json(),
+                       buffer=self.model.replay_buffer)
 
 
 # -- the agent ------------------------------------------------------------------------------
@@ -237,17 +285,17 @@ class SacAgent:
         return dict(self._provenance)
 
 
-def _encoder_provenance(variant: str, encoder, model: RadSAC | None, rad_source: dict | None) -> dict:
-    if variant == "features":
+def _encoder_provenance(variant: Variant, encoder, model: RadSAC | None, rad_source: dict | None) -> dict:
+    if variant.frozen == "features":
         return dict(encoder.weights_id)
-    if variant == "state":
+    if variant.kind == "state":
         return {"encoder": None, "weights": None}
     from rrl_bench.encoders.weights import state_sha256
 
     enc = model.policy.encoder
     prov = {"encoder": "rad-conv", "sha256": state_sha256(enc.state_dict())}
     prov.update(rad_source or {"weights": "trained end to end (critic loss" +
-                              (" + CURL warm-up)" if variant == "ferm" else ")")})
+                              (" + CURL warm-up)" if variant.contrastive else ")")})
     return prov
 
 
@@ -255,51 +303,46 @@ def _encoder_provenance(variant: str, encoder, model: RadSAC | None, rad_source:
 def train(ctx: RunContext, overrides: dict | None = None) -> SacAgent:
     """Train (or resume, or load) the run; `overrides` replace SacConfig fields for
     benchmarks and are not part of the run's hash: use a store of their own."""
-    variant = ctx.method.option("variant")
-    if variant not in VARIANTS:
-        raise ValueError(f"method {ctx.method.id!r}: option variant must be one of {VARIANTS}, got {variant!r}")
-    kind = input_kind(ctx.method.observations)
-    if (variant in ("ferm", "rad", "fixed-rad")) != (kind == "pixels"):
-        raise ValueError(f"method {ctx.method.id!r}: variant {variant!r} does not fit observations "
+    name = ctx.method.option("variant")
+    if name not in VARIANTS:
+        raise ValueError(f"method {ctx.method.id!r}: option variant must be one of {tuple(VARIANTS)}, got {name!r}")
+    variant, kind = VARIANTS[name], input_kind(ctx.method.observations)
+    if (variant.kind == "pixels") != (kind == "pixels"):
+        raise ValueError(f"method {ctx.method.id!r}: variant {name!r} does not fit observations "
                          f"{ctx.method.observations}")
     cfg = config_for(ctx.profile.name, ctx.task, kind, **(overrides or {}))
-    # one trainer per run directory (a Fixed RAD Encoder run may train its source RAD run while the
-    # suite schedules that run too); the lock dies with the process
+    # one trainer per run directory (the driver may train a Fixed RAD Encoder's source RAD run
+    # while another command on the store schedules that run too); the lock dies with the process
     with locked(ctx.train_dir / "trainer"):
         return _train(ctx, variant, cfg)
 
 
-def _train(ctx: RunContext, variant: str, cfg: SacConfig) -> SacAgent:
-    # One thread unless the executor says otherwise (RRL_BENCH_THREADS): with other jobs on a
+def _train(ctx: RunContext, variant: Variant, cfg: SacConfig) -> SacAgent:
+    # One thread unless the executor gives the run a share (ctx.threads): with other jobs on a
     # 2-core machine, 2 torch threads made SAC updates ~40x slower; idle, they speed an 84 px
     # conv update ~1.7x (README: SAC baselines).
-    torch.set_num_threads(cpu_threads() if os.environ.get("RRL_BENCH_THREADS") else 1)
-    encoder = _frozen_encoder(ctx) if variant == "features" else None
+    torch.set_num_threads(ctx.threads or 1)
+    encoder = _frozen_encoder(ctx) if variant.frozen == "features" else None
     raw = raw_space(ctx)
     view = make_view(ctx, cfg, raw, encoder)
     horizon = ctx.profile.horizon(ctx.task.horizon)
     ckpt = Checkpointer(ctx.train_dir)
-    base_prov = {"algorithm": f"sac (stable-baselines3 {stable_baselines3.__version__})", "variant": variant,
+    base_prov = {"algorithm": f"sac (stable-baselines3 {stable_baselines3.__version__})", "variant": variant.name,
                  "frame_stack": cfg.frame_stack if view.stack_key else None, "config": cfg.as_dict()}
 
     final = ckpt.latest("final")
     if final is not None:
+        state = _checked_state(final, cfg)
         model = RadSAC.load(final / "model.zip", device=ctx.device, buffer_size=1)
-        state = Checkpointer.state(final)
-        prov = {**_encoder_provenance(variant, encoder, model, state.get("rad_source")), **base_prov,
-                **state["summary"]}
+        prov = {**_encoder_provenance(variant, encoder, model, state.rad_source), **base_prov, **state.summary}
         return SacAgent(model.policy, make_view(ctx, cfg, raw, encoder), prov)
 
     periodic = ckpt.latest("periodic")
-    state = Checkpointer.state(periodic) if periodic is not None else _fresh_state()
-    rad_source = state.get("rad_source")
-    if variant == "fixed-rad" and periodic is None:  # a resumed model already holds the frozen encoder
-        rad_weights, rad_source = fixed_rad_weights(ctx)
-        state["rad_source"] = rad_source
-    task_env = make(ctx.task.id, ctx.method.train_condition, image_size=ctx.profile.image_size,
-                    pixels=view.needs_pixels, reward=ctx.method.reward, shadow_size=ctx.profile.shadow_size,
-                    horizon=horizon)
-    train_env = SacTrainEnv(task_env, view, ctx.spec.seed, episode=state["episode"])
+    state = _checked_state(periodic, cfg) if periodic is not None else LoopState(config=config_record(cfg))
+    if variant.frozen == "rad" and periodic is None:  # a resumed model already holds the frozen encoder
+        rad_weights, state.rad_source = fixed_rad_weights(ctx)
+    train_env = SacTrainEnv(make(**ctx.env_kwargs(pixels=view.needs_pixels)), view, ctx.spec.seed,
+                            episode=state.episode)
     vec_env = DummyVecEnv([lambda: train_env])
     try:
         if periodic is not None:
@@ -308,24 +351,31 @@ def _train(ctx: RunContext, variant: str, cfg: SacConfig) -> SacAgent:
             Checkpointer.restore_rng(periodic, model)
         else:
             model = _new_model(ctx, cfg, variant, view, vec_env, horizon)
-            if variant == "fixed-rad":
+            if variant.frozen == "rad":
                 _install_encoder(model, rad_weights)
-            if ctx.method.demos and ctx.task.family != "dmc":  # DMC has no expert demonstrations
-                state["demos"] = _prefill(ctx, cfg, view, model.replay_buffer, horizon, state["seconds_base"])
+            if variant.demos and ctx.method.demos and ctx.task.family != "dmc":  # DMC has no expert demonstrations
+                state.demos = _prefill(ctx, cfg, view, model.replay_buffer, horizon, state.seconds_base)
         callback = RunCallback(ctx, cfg, ckpt, train_env, state)
         model.learn(total_timesteps=cfg.total_steps - model.num_timesteps, callback=callback,
                     reset_num_timesteps=periodic is None, log_interval=None)
-        summary = {"env_steps": int(model.num_timesteps), "updates": int(model._n_updates),
-                   "replay_buffer_bytes": model.replay_buffer.nbytes(), "demos": state["demos"],
-                   "contrastive_steps": model.contrastive_done,
-                   "contrastive_loss_first_last": _first_last(model.contrastive_losses),
-                   "flops": training_flops(model, view, cfg)}
-        final_state = {**state, "summary": summary}
-        ckpt.save("final", int(model.num_timesteps), model, final_state, encoder=model.policy.encoder)
+        state.summary = {"env_steps": int(model.num_timesteps), "updates": int(model._n_updates),
+                         "replay_buffer_bytes": model.replay_buffer.nbytes(), "demos": state.demos,
+                         "contrastive_steps": model.contrastive_done,
+                         "contrastive_loss_first_last": _first_last(model.contrastive_losses),
+                         "flops": training_flops(model, view, cfg)}
+        ckpt.save("final", int(model.num_timesteps), model, state.to_json(), encoder=model.policy.encoder)
     finally:
         vec_env.close()
-    prov = {**_encoder_provenance(variant, encoder, model, rad_source), **base_prov, **summary}
+    prov = {**_encoder_provenance(variant, encoder, model, state.rad_source), **base_prov, **state.summary}
     return SacAgent(model.policy, make_view(ctx, cfg, raw, encoder), prov)
+
+
+def _checked_state(path: Path, cfg: SacConfig) -> LoopState:
+    """A checkpoint's loop state, refused if it was trained under another SacConfig."""
+    state = LoopState.load(path)
+    check_config(path, state.config, cfg, "SAC")
+    state.config = config_record(cfg)  # older checkpoints carry none: later ones record it
+    return state
 
 
 def training_flops(model: RadSAC, view: ObservationView, cfg: SacConfig) -> dict:
@@ -357,8 +407,8 @@ def _prefill(ctx: RunContext, cfg: SacConfig, view: ObservationView, buffer, hor
     t0 = time.perf_counter()
     demos = sac_demos.load_demos(ctx, cfg.n_demos)
     load_s = time.perf_counter() - t0
-    render = {"condition": ctx.method.train_condition, "image_size": ctx.profile.image_size,
-              "shadow_size": ctx.profile.shadow_size}
+    env = ctx.env_kwargs(pixels=True)
+    render = {k: env[k] for k in ("condition", "image_size", "shadow_size")}
     t1 = time.perf_counter()
     info = sac_demos.prefill(buffer, view, demos, horizon, render, seconds)
     seconds["wall"] = seconds.get("wall", 0.0) + time.perf_counter() - t1  # the first curve row carries it

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import tempfile
 
 import numpy as np
@@ -20,6 +21,7 @@ from rrl_bench.algos.sac.obs import ObservationView, resize_frames
 from rrl_bench.demos.format import DemoSet
 from rrl_bench.demos.generate import rollout
 from rrl_bench.demos.replay import render_demos
+from rrl_bench.run import shared_inputs
 from rrl_bench.run.evaluate import evaluate
 from rrl_bench.core.methods import get_method
 from rrl_bench.core.profiles import PROFILES
@@ -48,9 +50,11 @@ def _curve(ctx: RunContext) -> list[dict]:
 
 @pytest.fixture(scope="module")
 def cartpole_store(tmp_path_factory):
-    """A store where Fixed RAD Encoder ran on cartpole, and so trained its source RAD run in-process."""
+    """A store where Fixed RAD Encoder ran on cartpole, its source RAD run prepared first as a shared input."""
     root = tmp_path_factory.mktemp("cartpole")
-    sac.train(_ctx(root, "dmc/cartpole-swingup", "Fixed RAD Encoder"))
+    ctx = _ctx(root, "dmc/cartpole-swingup", "Fixed RAD Encoder")
+    shared_inputs.prepare([ctx.spec], root, progress=False)
+    sac.train(ctx)
     return root
 
 
@@ -194,7 +198,7 @@ def test_fixed_rad_encoder_trains_source_and_stays_frozen(cartpole_store):
     source = RunSpec("dmc/cartpole-swingup", "RAD", 0, "smoke", encoder_weights="none")
     assert prov["weights"] == "rad" and prov["source_run"] == source.run_id
     store = RunStore(cartpole_store)
-    assert "for Fixed RAD Encoder run" in store.status(source)["note"]  # the source was trained in-process
+    assert "for Fixed RAD Encoder run" in store.status(source)["note"]  # trained by shared_inputs.prepare
     source_final = Checkpointer(store.run_dir(source) / "train").latest("final")
     rad_encoder = torch.load(source_final / "encoder.pt", weights_only=True)
     fixed = agent.policy.critic.features_extractor.encoder.state_dict()
@@ -257,3 +261,24 @@ def test_demo_prefill_puts_every_demo_transition_in_the_buffer():
             assert np.array_equal(buffer.next_vectors["proprio"][row], ep.proprio[t + 1])
             row += 1
     assert buffer.frames_written == 2 * 9  # each demo frame stored once
+
+
+def test_a_checkpoint_from_another_config_is_refused(tmp_path):
+    ctx = _ctx(tmp_path, "dmc/cartpole-swingup", "State SAC")
+    sac.train(ctx)
+    with pytest.raises(ValueError, match=r"another SAC config \(batch_size 16 -> 8\); remove .*train"):
+        sac.train(ctx, overrides={"batch_size": 8})
+    # a checkpoint from before configs were saved is taken as it is
+    final = Checkpointer(ctx.train_dir).latest("final")
+    state = Checkpointer.state(final)
+    del state["config"]
+    (final / "state.json").write_text(json.dumps(state))
+    assert sac.train(ctx, overrides={"batch_size": 8}).provenance()["env_steps"] == 200
+
+
+def test_fixed_rad_encoder_without_its_source_fails_with_one_line(tmp_path):
+    ctx = _ctx(tmp_path, "dmc/cartpole-swingup", "Fixed RAD Encoder")
+    assert shared_inputs.shared_inputs(ctx.spec) == [shared_inputs.RadSourceInput(sac.fixed_rad_source(ctx.spec))]
+    with pytest.raises(FileNotFoundError, match="source run dmc/cartpole-swingup RAD s0 .* has not finished"):
+        sac.train(ctx)
+    assert not RunStore(tmp_path).run_dir(sac.fixed_rad_source(ctx.spec)).exists()  # no trainer trains another run
