@@ -19,5 +19,8 @@ $(STAMP): pyproject.toml
 run: setup
 	$(VENV)/bin/rrl-bench run --suite adroit-distractors --profile smoke --encoder-weights resnet34=random
 
+# The suite runs on TEST_WORKERS processes (pytest-xdist; 2 = this project's 2-core machines); a module whose
+# tests share a module-scoped fixture stays on one worker (tests/conftest.py). TEST_WORKERS=0 runs it serially.
+TEST_WORKERS ?= 2
 test: setup
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q -n $(TEST_WORKERS) --dist loadgroup

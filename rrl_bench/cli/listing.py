@@ -9,6 +9,7 @@ def describe(what: str) -> list[dict]:
         return [t.describe() for t in TASKS.values()]
     if what == "methods":
         from rrl_bench.core.methods import METHODS
+        from rrl_bench.run.trainers import unavailable_reason
 
         return [{**m.describe(), "available": unavailable_reason(m) is None} for m in METHODS.values()]
     if what == "profiles":

@@ -88,10 +88,10 @@ class _AppendsElements(perturb.Condition):
 @pytest.mark.parametrize("task_id,moved", [("dmc/reacher-easy", ("geom_pos", "target")),
                                            ("mjrl/reacher", ("site_pos", "goal"))])
 def test_replay_under_a_condition_that_appends_elements(task_id, moved, monkeypatch):
-    import rrl_bench.tasks as tasks
+    import rrl_bench.envs.factory as factory
 
-    real = tasks.get_condition
-    monkeypatch.setattr(tasks, "get_condition",
+    real = factory.get_condition
+    monkeypatch.setattr(factory, "get_condition",
                         lambda cid: _AppendsElements("test-extra") if cid == "test-extra" else real(cid))
     ds = _demos(task_id, n=1, horizon=4)
     clean = rrl_bench.make(task_id, pixels=False)
