@@ -43,12 +43,8 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
         agent = trainer_for(method)(ctx)  # trainers resume from their own checkpoints
         train_seconds = time.perf_counter() - t0
         for condition in conditions:
-            path = store.eval_path(spec, condition)
-            if path.exists():
-                continue
-            summary = evaluate(agent, task, condition, eval_episodes, profile,
-                               progress=lambda d, n, c=condition: progress(spec.label, f"eval {c}", d, n))
-            atomic_write_json(path, summary)
+            evaluate_into_store(store, spec, agent, condition, eval_episodes,
+                                progress=lambda d, n, c=condition: progress(spec.label, f"eval {c}", d, n))
         if was_done:  # loaded, not trained: the training's provenance and times stand
             store.set_status(spec, "done", pid=before.get("pid"), started=before.get("started"),
                              evaluated=time.time(), error=None)
@@ -61,6 +57,18 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
                          error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=8))
         raise
     return collect(store, spec, conditions)
+
+
+def evaluate_into_store(store: RunStore, spec: RunSpec, agent, condition: str, eval_episodes: int,
+                        progress=lambda done, total: None) -> dict:
+    """The run's evaluation record for one condition: the stored one if present, else a new one,
+    evaluated and written atomically. `run` and `evaluate` (stored policies) both write through here."""
+    path = store.eval_path(spec, condition)
+    if path.exists():
+        return read_json(path)
+    summary = evaluate(agent, get_task(spec.task), condition, eval_episodes, PROFILES[spec.profile], progress=progress)
+    atomic_write_json(path, summary)
+    return summary
 
 
 def machine() -> dict:
