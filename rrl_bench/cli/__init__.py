@@ -7,6 +7,7 @@ import sys
 
 import click
 
+from rrl_bench.util.files import is_store_error
 from rrl_bench.cli.errors import InputError, or_fail  # noqa: F401 (InputError: the commands' error type)
 
 # Sub-commands that live beside the code they drive, loaded only when called.
@@ -149,5 +150,12 @@ def entry():
     if _gl.IMPORT_ERROR:
         click.echo(f"Error: {_gl.IMPORT_ERROR}", err=True)
         sys.exit(2)
-    main()
+    try:
+        main()
+    except OSError as exc:  # a full disk, a read-only store, no permission: one line, and a resume finishes
+        if not is_store_error(exc):
+            raise
+        click.echo(f"Error: cannot write {exc.filename or 'to the store'}: {exc.strerror or exc} "
+                   "(what was stored before is kept; fix it and run the same command again)", err=True)
+        sys.exit(2)
 

@@ -27,7 +27,7 @@ from rrl_bench.util.progress import on_terminal
 from rrl_bench.run.runner import collect, run_one
 from rrl_bench.run.shared_inputs import prepare
 from rrl_bench.core.store import RunSpec, RunStore
-from rrl_bench.util.files import atomic_write_json
+from rrl_bench.util.files import atomic_write_json, is_store_error
 from rrl_bench.run.suites import Suite
 
 
@@ -115,6 +115,8 @@ def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, 
             try:
                 run_one(spec, *args, progress=board.update, threads=threads_from_env())
             except Exception as exc:
+                if is_store_error(exc):  # every later run would fail the same way
+                    raise
                 failures[spec.run_id] = f"{type(exc).__name__}: {exc}"
             board.finish(spec.label)
         return failures
@@ -144,6 +146,9 @@ def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, 
                     try:
                         fut.result()
                     except Exception as exc:
+                        if is_store_error(exc):  # every later run would fail the same way
+                            pool.shutdown(wait=False, cancel_futures=True)
+                            raise
                         failures[spec.run_id] = f"{type(exc).__name__}: {exc}"
                     board.finish(spec.label)
             except KeyboardInterrupt:

@@ -5,6 +5,7 @@ write through a library (numpy, torch, h5py) use `atomic_path`; text and JSON ha
 """
 from __future__ import annotations
 
+import errno
 import json
 import os
 import tempfile
@@ -18,21 +19,43 @@ def _umask() -> int:
     return mask
 
 
+# A store that cannot be written (full disk, quota, read-only or not ours) stops the work: every
+# later write would fail the same way. The command line reports it in one line (exit 2); what was
+# stored before stays, so a resume after the fix finishes the work.
+STORE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM})
+
+
+class StoreWriteError(OSError):
+    """A stored file could not be written; `filename` is the file meant, not a temp file."""
+
+    def __str__(self) -> str:
+        return f"cannot write {self.filename}: {self.strerror}"
+
+
+def is_store_error(exc: BaseException) -> bool:
+    return isinstance(exc, OSError) and exc.errno in STORE_ERRNOS
+
+
 @contextmanager
 def atomic_path(path: str | os.PathLike):
     """Yield a temp path beside `path` (same suffix, so libraries keep their extension); on a
     clean exit it is made readable as an ordinary new file would be and renamed over `path`;
     on an error it is removed and `path` is untouched."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=f".tmp{path.suffix}")
-    os.close(fd)
+    tmp = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=f".tmp{path.suffix}")
+        os.close(fd)
         yield Path(tmp)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes the file private; stored results are not
         os.replace(tmp, path)
+    except OSError as exc:
+        if is_store_error(exc) and not isinstance(exc, StoreWriteError):
+            raise StoreWriteError(exc.errno, exc.strerror or os.strerror(exc.errno), str(path)) from exc
+        raise
     finally:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
 
 
