@@ -28,6 +28,16 @@ class RandomAgent:
     def provenance(self) -> dict:
         return {"encoder": None, "weights": None}
 
+    def export(self, path, meta: dict | None = None):
+        """The kept policy of the random baseline: its seed and the action bounds."""
+        import torch
+
+        from rrl_bench.algos import artifact
+
+        tensors = {"low": torch.as_tensor(self.low), "high": torch.as_tensor(self.high)}
+        return artifact.write(path, tensors, {**(meta or {}), "family": "random", "seed": int(self.seed),
+                                              "provenance": self.provenance()})
+
 
 def train(ctx: RunContext) -> RandomAgent:
     env = make(ctx.task.id, pixels=False)
@@ -35,3 +45,7 @@ def train(ctx: RunContext) -> RandomAgent:
     env.close()
     ctx.progress("train", 1, 1)
     return RandomAgent(low, high, ctx.spec.seed)
+
+
+def from_artifact(tensors: dict, meta: dict, device: str = "cpu") -> RandomAgent:
+    return RandomAgent(tensors["low"].numpy(), tensors["high"].numpy(), int(meta["seed"]))

@@ -31,9 +31,15 @@ class RunSpec:
     profile: str
     encoder_weights: str = "imagenet"  # imagenet | random | path to a state dict
     code_version: str = ""
+    # short hash of the resolved inputs (rrl_bench.run.identity; the dict is identity.json);
+    # empty: a spec from before identities, hashed (and written) exactly as it was then
+    identity: str = ""
 
     def canonical(self) -> str:
-        return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+        fields = asdict(self)
+        if not fields["identity"]:
+            del fields["identity"]
+        return json.dumps(fields, sort_keys=True, separators=(",", ":"))
 
     @property
     def run_id(self) -> str:
@@ -75,17 +81,31 @@ class RunStore:
         except (OSError, json.JSONDecodeError):
             return {"state": "corrupt"}
 
-    def is_done(self, spec: RunSpec, conditions: list[str]) -> bool:
-        return self.status(spec).get("state") == "done" and all(
-            (self.run_dir(spec) / "eval" / f"{c}.json").exists() for c in conditions
-        )
+    def is_done(self, spec: RunSpec, conditions: list[str], eval_episodes: int | None = None) -> bool:
+        """Trained, and a current evaluation record for every condition (see conditions.is_current;
+        eval_episodes None: each record's own episode count)."""
+        from rrl_bench.core.conditions import is_current
 
-    def begin(self, spec: RunSpec) -> Path:
+        if self.status(spec).get("state") != "done":
+            return False
+        for c in conditions:
+            path = self.eval_path(spec, c)
+            try:
+                if not is_current(read_json(path), c, eval_episodes):
+                    return False
+            except (OSError, json.JSONDecodeError):
+                return False
+        return True
+
+    def begin(self, spec: RunSpec, identity: dict | None = None) -> Path:
+        """Claim the run's directory; identity: the resolved inputs spec.identity hashes (identity.json)."""
         run_dir = self.run_dir(spec)
         spec_path = run_dir / "spec.json"
         if spec_path.exists() and read_json(spec_path) != json.loads(spec.canonical()):
             raise RuntimeError(f"{spec_path}: stored spec does not match its hash; refusing to overwrite")
         atomic_write_json(spec_path, json.loads(spec.canonical()))
+        if identity is not None and not (run_dir / "identity.json").exists():
+            atomic_write_json(run_dir / "identity.json", identity)
         self.set_status(spec, "running", pid=os.getpid(), started=time.time())
         return run_dir
 

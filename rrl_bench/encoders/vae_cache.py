@@ -11,6 +11,7 @@ temporary directory and renamed into place, so a killed run leaves no half entry
 """
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
 import os
@@ -29,19 +30,31 @@ from rrl_bench.util.locks import locked
 TRAIN_THREADS = 1  # fixed, so one cache key means one set of weights (see _train_entry)
 
 def code_version() -> str:
-    """Hash of the code that collects the images and trains the VAE."""
+    """Hash of the code that collects the images and trains the VAE: each module's syntax tree
+    without its import statements, so moving a module or renaming what it imports keeps the key."""
     digest = hashlib.sha256(rrl_bench.__version__.encode())
     for module in (vae, vae_data):
-        digest.update(Path(module.__file__).read_bytes())
+        tree = ast.parse(Path(module.__file__).read_text())
+        tree.body = [node for node in tree.body if not isinstance(node, (ast.Import, ast.ImportFrom))]
+        digest.update(ast.dump(tree).encode())
     return digest.hexdigest()[:16]
 
 
+# Code versions that ran what code_version() hashes today. Keys of VAEs built under one of them
+# still name today's VAE (store migration checks recorded keys against each). 6239d3d6b36ea2e0:
+# the files' bytes as of 4e410d5 (before code_version ignored imports); the layer move (1b0acc0)
+# changed only their import lines.
+EQUIVALENT_CODE_VERSIONS = ("6239d3d6b36ea2e0",)
+
+
 def cache_key(task_id: str, config: vae.VAETrainConfig, recipe: vae_data.Recipe,
-              expert_episodes: vae_data.ExpertEpisodes | None, shadow_size: int | None) -> tuple[str, dict]:
+              expert_episodes: vae_data.ExpertEpisodes | None, shadow_size: int | None,
+              code: str | None = None) -> tuple[str, dict]:
+    """(key, what it hashes); `code` replaces today's code_version() (to check an older key)."""
     identity = {
         "task": task_id, "config": config.as_dict(), "recipe": recipe.as_dict(),
         "expert_digest": vae_data.expert_digest(expert_episodes), "image_size": vae.IMAGE_SIZE,
-        "latent_dim": vae.LATENT_DIM, "shadow_size": shadow_size, "code_version": code_version(),
+        "latent_dim": vae.LATENT_DIM, "shadow_size": shadow_size, "code_version": code or code_version(),
     }
     text = json.dumps(identity, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:20], identity

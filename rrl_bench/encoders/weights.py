@@ -62,10 +62,20 @@ def parse_option(option: str | os.PathLike) -> tuple[str, dict[str, str]]:
     return default or "imagenet", overrides
 
 
+TASK_TRAINED = "task-trained"  # RRL(VAE): trained per task by the run store, whatever --encoder-weights says
+TRAINED_ENCODERS = ("vae",)
+
+
 def weights_for(option: str | os.PathLike, encoder: str) -> str:
     """The weights `encoder` gets from an --encoder-weights value."""
     default, overrides = parse_option(option)
     return overrides.get(encoder, default)
+
+
+def weights_label(encoder: str | None, weights: str) -> str:
+    """The weights a run's encoder had, for specs and reports: old RRL(VAE) records read the
+    suite's `imagenet`, which never reached the VAE."""
+    return TASK_TRAINED if encoder in TRAINED_ENCODERS else str(weights)
 
 
 # -- imagenet ------------------------------------------------------------------------------

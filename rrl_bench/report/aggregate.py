@@ -33,7 +33,7 @@ class GroupKey:
     @property
     def method_label(self) -> str:
         """The method as a figure legend shows it, with its weights where they matter."""
-        return self.method if self.weights in ("none", "imagenet") else f"{self.method} [{self.weights}]"
+        return self.method if self.weights in ("none", "imagenet", "task-trained") else f"{self.method} [{self.weights}]"
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,10 @@ class Aggregate:
 def group_key(run: dict) -> GroupKey:
     prov = run.get("provenance") or {}
     encoder = prov.get("encoder") or _registry_encoder(run["method"]) or "none"
-    return GroupKey(run["task"], run["method"], str(encoder), str(run["encoder_weights"]), str(run["profile"]))
+    from rrl_bench.encoders.weights import weights_label  # old RRL(VAE) records read the suite's "imagenet"
+
+    weights = weights_label(_registry_encoder(run["method"]), run["encoder_weights"])
+    return GroupKey(run["task"], run["method"], str(encoder), weights, str(run["profile"]))
 
 
 def _registry_encoder(method: str) -> str | None:

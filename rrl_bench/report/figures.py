@@ -206,7 +206,7 @@ def iqm(agg: Aggregate) -> Figure | None:
 
 
 def _iqm_label(r) -> str:
-    return r.method if r.weights in ("none", "imagenet") else f"{r.method} [{r.weights}]"
+    return r.method if r.weights in ("none", "imagenet", "task-trained") else f"{r.method} [{r.weights}]"
 
 
 # -- compute cost -------------------------------------------------------------------------------
@@ -214,7 +214,7 @@ def compute_cost(costs: list[RunCost]) -> Figure | None:
     by_method: dict[str, list[RunCost]] = {}
     for c in costs:
         if c.env_steps > 0 and c.train_phases_s:
-            label = c.method if c.weights in ("none", "imagenet") else f"{c.method} [{c.weights}]"
+            label = c.method if c.weights in ("none", "imagenet", "task-trained") else f"{c.method} [{c.weights}]"
             by_method.setdefault(label, []).append(c)
     if not by_method:
         return None

@@ -17,7 +17,7 @@ class Table:
 
 def method_label(row: dict) -> str:
     w = row["weights"]
-    return row["method"] if w in ("none", "imagenet") else f"{row['method']} [{w}]"
+    return row["method"] if w in ("none", "imagenet", "task-trained") else f"{row['method']} [{w}]"
 
 
 def fmt(x, digits: int = 1) -> str:

@@ -9,15 +9,15 @@ import time
 
 import numpy as np
 
-from rrl_bench.util import seeding
+from rrl_bench.core.conditions import eval_seeds as _eval_seeds
 from rrl_bench.core.context import env_kwargs
 from rrl_bench.envs.lockstep import Layout, choose_layout, pool_for, run_chunks
-from rrl_bench.core.profiles import EVAL_BASE_SEED, Profile
+from rrl_bench.core.profiles import Profile
 from rrl_bench.tasks.spec import TaskSpec, episode_success
 
 
 def eval_seeds(n_episodes: int) -> list[int]:
-    return [seeding.episode_seed(EVAL_BASE_SEED, i, "eval") for i in range(n_episodes)]
+    return _eval_seeds(n_episodes)  # one definition: condition keys hash these seeds
 
 
 def stack_obs(obs_list: list[dict]) -> dict[str, np.ndarray]:

@@ -32,15 +32,18 @@ from rrl_bench.run.suites import Suite
 
 
 def expand(suite: Suite, encoder_weights: str) -> list[RunSpec]:
-    from rrl_bench.encoders.weights import weights_for  # "resnet34=random": per-encoder choices
+    from rrl_bench.encoders.weights import weights_for, weights_label  # "resnet34=random": per-encoder choices
+    from rrl_bench.run.identity import identity_hash, resolve
 
     specs = []
     for task in suite.tasks:
         for method in suite.methods:
             encoder = get_method(method).encoder
-            weights = weights_for(encoder_weights, encoder) if encoder else "none"
+            # RRL(VAE) trains its own encoder: the option never reaches it, its label says so
+            weights = weights_label(encoder, weights_for(encoder_weights, encoder)) if encoder else "none"
             for seed in suite.seeds:
-                specs.append(RunSpec(task, method, seed, suite.profile, weights, rrl_bench.__version__))
+                identity = identity_hash(resolve(task, method, seed, suite.profile, weights))
+                specs.append(RunSpec(task, method, seed, suite.profile, weights, rrl_bench.__version__, identity))
     return specs
 
 
@@ -198,7 +201,7 @@ def run_suite(suite: Suite, store_root: str = "runs", workers: int = 1, encoder_
     store = RunStore(store_root)
     specs = expand(suite, encoder_weights)
     conditions = list(suite.conditions)
-    todo = [] if collect_only else [s for s in specs if not store.is_done(s, conditions)]
+    todo = [] if collect_only else [s for s in specs if not store.is_done(s, conditions, suite.eval_episodes)]
     board = ProgressBoard(len(specs), enabled=progress)
     board.overall.update(len(specs) - len(todo))
     workers = max(1, min(parse_workers(workers), len(todo)))

@@ -35,7 +35,7 @@ import rrl_bench
 from rrl_bench.run.runner import run_one
 from rrl_bench.run.shared_inputs import RadSourceInput, shared_inputs
 from rrl_bench.core.store import RunSpec, RunStore
-from rrl_bench.util.files import atomic_write_text, read_json
+from rrl_bench.util.files import atomic_write_bytes, read_json
 from rrl_bench.run.suites import Suite
 
 INSTALL_HINT = "--executor ray needs Ray: pip install 'rrl-bench[ray]'"
@@ -90,7 +90,7 @@ def _scratch_root(run_id: str) -> Path:
 
 
 def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store_root: str, token: str,
-             done_files: dict[str, str], device: str = "cpu", threads: int = 1, sink=None) -> dict:
+             done_files: dict[str, bytes], device: str = "cpu", threads: int = 1, sink=None) -> dict:
     """The body of one Ray task (plain function: tests call it in-process).
 
     Writes nothing in the run store except under train/ (and only when the store is shared);
@@ -124,8 +124,8 @@ def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store
             target.mkdir(parents=True, exist_ok=True)
             if not link.is_symlink():
                 link.symlink_to(target, target_is_directory=True)
-    for rel, text in done_files.items():  # finished conditions: run_one skips them
-        atomic_write_text(run_dir / rel, text)
+    for rel, data in done_files.items():  # finished conditions: run_one skips them
+        atomic_write_bytes(run_dir / rel, data)
 
     progress = _throttled(sink, spec.run_id) if sink is not None else None
     try:
@@ -141,11 +141,11 @@ def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store
     out["status"] = read_json(run_dir / "status.json")
     for path in _result_files(run_dir):
         rel = path.relative_to(run_dir).as_posix()
-        text = path.read_text()
-        if done_files.get(rel) != text:
-            out["files"][rel] = text
+        data = path.read_bytes()  # bytes: a run's policy file is binary
+        if done_files.get(rel) != data:
+            out["files"][rel] = data
     if not shared and (run_dir / "train" / "curve.csv").exists():
-        out["files"]["train/curve.csv"] = (run_dir / "train" / "curve.csv").read_text()
+        out["files"]["train/curve.csv"] = (run_dir / "train" / "curve.csv").read_bytes()
     if shared or out["error"] is None:
         _reset_scratch(run_dir, keep_train=False)
         shutil.rmtree(scratch, ignore_errors=True)
@@ -198,7 +198,7 @@ class _Driver:
         (run_dir / "train").mkdir(parents=True, exist_ok=True)
         token = uuid.uuid4().hex
         self.store.set_status(spec, "queued", executor="ray", ray_token=token, pid=os.getpid(), error=None)
-        done_files = {f"eval/{c}.json": self.store.eval_path(spec, c).read_text()
+        done_files = {f"eval/{c}.json": self.store.eval_path(spec, c).read_bytes()
                       for c in self.conditions if self.store.eval_path(spec, c).exists()}
         ref = remote.options(**options).remote(
             {k: getattr(spec, k) for k in spec.__dataclass_fields__}, self.conditions, self.suite.eval_episodes,
@@ -233,8 +233,8 @@ class _Driver:
         except self.ray.exceptions.RayError as exc:  # worker died past its retries, node lost, ...
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
             result = {"error": f"{type(exc).__name__}: {first} (retries: {self.retries})", "files": {}, "status": {}}
-        for rel, text in result["files"].items():
-            atomic_write_text(self.store.run_dir(spec) / _safe_rel(rel), text)
+        for rel, data in result["files"].items():
+            atomic_write_bytes(self.store.run_dir(spec) / _safe_rel(rel), data)
         where = {k: result[k] for k in ("node", "worker_pid", "shared") if k in result}
         if result["error"]:
             self.failures[spec.run_id] = result["error"]

@@ -13,10 +13,13 @@ import traceback
 
 from rrl_bench.core.context import RunContext
 from rrl_bench.run.evaluate import evaluate, score
+from rrl_bench.run.policies import export_policy
 from rrl_bench.run.trainers import trainer_for
 from rrl_bench.core.methods import get_method
 from rrl_bench.core.profiles import PROFILES
+from rrl_bench.core.conditions import eval_seeds, is_current, stamp
 from rrl_bench.core.store import RunSpec, RunStore
+from rrl_bench.run import segments
 from rrl_bench.util.files import atomic_write_json, read_json
 from rrl_bench.tasks import get_task
 
@@ -34,14 +37,19 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
     store = RunStore(store_root)
     before = store.status(spec)  # a finished run keeps its training record; new conditions only add evaluations
     was_done = before.get("state") == "done" and (store.run_dir(spec) / "provenance.json").exists()
-    run_dir = store.begin(spec)
+    run_dir = store.begin(spec, identity=_identity_of(spec))
     method, task, profile = get_method(spec.method), get_task(spec.task), PROFILES[spec.profile]
     ctx = RunContext(spec, method, task, profile, run_dir, device=device, threads=threads,
                      progress=lambda phase, done, total: progress(spec.label, phase, done, total))
+    segment = None if was_done else segments.begin(run_dir, machine(), threads)
     try:
         t0 = time.perf_counter()
         agent = trainer_for(method)(ctx)  # trainers resume from their own checkpoints
         train_seconds = time.perf_counter() - t0
+        history = [] if segment is None else segments.end(run_dir, segment, "trained", train_seconds,
+                                                          (agent.provenance() or {}).get("sampler"))
+        segment = None
+        export_policy(agent, run_dir, spec)  # once; also for a run trained before policies were kept
         for condition in conditions:
             evaluate_into_store(store, spec, agent, condition, eval_episodes,
                                 progress=lambda d, n, c=condition: progress(spec.label, f"eval {c}", d, n))
@@ -50,9 +58,13 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
                              evaluated=time.time(), error=None)
         else:
             # the torch device first: state policies and the SAC family do not name it, encoders do
-            atomic_write_json(run_dir / "provenance.json", {"device": device, **agent.provenance(), "machine": machine()})
+            atomic_write_json(run_dir / "provenance.json", {"device": device, **agent.provenance(), "machine": machine(),
+                                                            **segments.code_origin(), "segments": history})
             store.set_status(spec, "done", finished=time.time(), last_train_seconds=train_seconds, error=None)
     except BaseException as exc:
+        if segment is not None:  # died training: the segment stays on record for the resumed run
+            segments.end(run_dir, segment, "failed" if isinstance(exc, Exception) else "interrupted",
+                         time.perf_counter() - t0)
         store.set_status(spec, "failed" if isinstance(exc, Exception) else "interrupted",
                          error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=8))
         raise
@@ -64,11 +76,30 @@ def evaluate_into_store(store: RunStore, spec: RunSpec, agent, condition: str, e
     """The run's evaluation record for one condition: the stored one if present, else a new one,
     evaluated and written atomically. `run` and `evaluate` (stored policies) both write through here."""
     path = store.eval_path(spec, condition)
+    seeds = eval_seeds(eval_episodes)
     if path.exists():
-        return read_json(path)
+        stored = read_json(path)
+        if is_current(stored, condition, eval_episodes):  # keyless records predate keys: taken as they are
+            return stored
+        # another preset or episode count under the same id: set it aside (never deleted), evaluate again
+        stale = path.parent / "stale" / f"{condition}.{stored['condition_key']}.json"
+        stale.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(path, stale)
     summary = evaluate(agent, get_task(spec.task), condition, eval_episodes, PROFILES[spec.profile], progress=progress)
+    summary = stamp(summary, condition, seeds)
     atomic_write_json(path, summary)
     return summary
+
+
+def _identity_of(spec: RunSpec) -> dict | None:
+    """The resolved inputs spec.identity hashes, for identity.json (None for a spec without one)."""
+    if not spec.identity:
+        return None
+    from rrl_bench.run.identity import identity_hash, spec_identity
+
+    identity = spec_identity(spec)
+    # a spec derived from another run's (fixed_rad_source keeps the Fixed RAD run's hash) has no file of its own
+    return identity if identity_hash(identity) == spec.identity else None
 
 
 def machine() -> dict:

@@ -124,5 +124,8 @@ def test_failed_run_is_recorded_and_suite_finishes(tmp_path, monkeypatch):
     states = {r["seed"]: r["status"] for r in res["runs"]}
     assert states == {0: "done", 1: "failed", 2: "done"}
     assert list(res["failures"].values()) == ["RuntimeError: boom"]
-    status = RunStore(tmp_path).status(RunSpec("dmc/cartpole-swingup", "random", 1, "smoke", "none", "0.1.0"))
+    from rrl_bench.run.identity import with_identity  # suite runs carry their resolved identity
+
+    spec, _ = with_identity(RunSpec("dmc/cartpole-swingup", "random", 1, "smoke", "none", "0.1.0"))
+    status = RunStore(tmp_path).status(spec)
     assert status["state"] == "failed" and "boom" in status["error"]

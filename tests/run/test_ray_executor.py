@@ -181,7 +181,7 @@ def test_task_writes_only_train_in_the_store(registered, tmp_path):
     (store.run_dir(spec) / "train" / "release").write_text("")
     out = run_task(vars(spec), ["clean"], 2, str(tmp_path), "tok", {})
     assert out["error"] is None and out["shared"] is True
-    assert set(out["files"]) == {"eval/clean.json", "provenance.json"}
+    assert set(out["files"]) == {"eval/clean.json", "provenance.json", "policy.safetensors"}
     assert out["status"]["state"] == "done"
     run_dir = store.run_dir(spec)
     assert sorted(p.name for p in run_dir.iterdir()) == ["spec.json", "status.json", "train"]
@@ -197,10 +197,10 @@ def test_task_on_a_node_without_the_store_path_returns_everything(registered, tm
     spec = RunSpec(TASK, "random", 0, "smoke", "none", __version__)
     _driver_side(store, spec, "driver-token")
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
-    done = {"eval/other.json": json.dumps({"condition": "other", "metric": "success", "success_rate": 50.0})}
+    done = {"eval/other.json": json.dumps({"condition": "other", "metric": "success", "success_rate": 50.0}).encode()}
     out = run_task(vars(spec), ["other", "clean"], 2, str(tmp_path), "another-token", done)
     assert out["error"] is None and out["shared"] is False
-    assert set(out["files"]) == {"eval/clean.json", "provenance.json"}, "finished conditions are not redone"
+    assert set(out["files"]) == {"eval/clean.json", "provenance.json", "policy.safetensors"}, "finished conditions are not redone"
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
 
 

@@ -48,6 +48,42 @@ class PolicyAgent:
     def provenance(self) -> dict:
         return {**self.pipeline.provenance(), **self.extra}
 
+    def export(self, path, meta: dict | None = None):
+        """Write the kept policy (rrl_bench.algos.artifact): the mean network with its input and
+        output normalisation, the observation keys and the frozen encoder's identity."""
+        from rrl_bench.algos import artifact
+
+        p = self.policy
+        dims = [layer.in_features for layer in p.net if isinstance(layer, torch.nn.Linear)] + [p.act_dim]
+        info = {"family": "dapg", "observations": list(self.pipeline.keys), "dims": dims,
+                "min_log_std": p.min_log_std, "config": self.extra.get("config"), "provenance": self.provenance()}
+        tensors = artifact.prefixed("policy", p.state_dict())
+        if self.pipeline.encoder is not None:
+            info["encoder"], enc_tensors = artifact.encoder_part(self.pipeline.encoder)
+            tensors.update(enc_tensors)
+        return artifact.write(path, tensors, {**(meta or {}), **info})
+
+
+def from_artifact(tensors: dict, meta: dict, device: str = "cpu") -> PolicyAgent:
+    """The agent a kept policy holds (see PolicyAgent.export)."""
+    from types import SimpleNamespace
+
+    from rrl_bench.algos import artifact
+
+    dims = meta["dims"]
+    with torch.random.fork_rng(devices=[]):  # GaussianMLP seeds torch's global RNG; the caller's stays
+        policy = GaussianMLP(dims[0], dims[-1], tuple(dims[1:-1]), min_log_std=meta["min_log_std"])
+    try:
+        policy.load_state_dict(artifact.unprefixed("policy", tensors))
+    except RuntimeError as exc:
+        raise artifact.PolicyFileError(f"policy weights do not fit their recorded shapes: {str(exc).splitlines()[0]}")
+    encoder = artifact.rebuild_encoder(meta["encoder"], tensors, device) if meta.get("encoder") else None
+    method = SimpleNamespace(id=meta.get("run", {}).get("method", "?"), observations=tuple(meta["observations"]))
+    pipeline = ObservationPipeline(method, encoder)
+    # the encoder's part of the provenance comes from the rebuilt encoder, the rest as recorded
+    extra = {k: v for k, v in meta["provenance"].items() if k not in pipeline.provenance()}
+    return PolicyAgent(policy, pipeline, extra)
+
 
 def build_pipeline(ctx: RunContext) -> ObservationPipeline:
     encoder = None

@@ -284,6 +284,61 @@ class SacAgent:
     def provenance(self) -> dict:
         return dict(self._provenance)
 
+    def export(self, path, meta: dict | None = None):
+        """Write the kept policy (rrl_bench.algos.artifact): the actor (with the conv encoder it
+        reads), the view's frame stack and shapes, the action bounds and the resolved config; not
+        the critics, their projection head, the temperature or any optimiser."""
+        from rrl_bench.algos import artifact
+
+        actor, view = self.policy.actor, self.view
+        state = actor.state_dict()
+        if actor.head is not None:  # the actor reads the convolutions through its own head
+            state = {k: v for k, v in state.items() if not k.startswith(_CRITIC_HEAD)}
+        n_cams = None
+        if view.stack_key == "pixels":
+            n_cams = view.item_shape[0] // 3
+        elif view.stack_key == "features":
+            n_cams = view.item_shape[0] // view.encoder.feature_dim
+        space = self.policy.action_space
+        info = {"family": "sac", "stack_key": view.stack_key, "vector_keys": list(view.vector_keys),
+                "vector_shapes": {k: list(view.space[k].shape) for k in view.vector_keys},
+                "frame_stack": view.frame_stack, "frame_size": view.frame_size, "n_cams": n_cams,
+                "config": self._provenance["config"], "variant": self._provenance["variant"],
+                "provenance": self.provenance()}
+        tensors = {**artifact.prefixed("actor", state), "action/low": torch.as_tensor(space.low),
+                   "action/high": torch.as_tensor(space.high)}
+        if view.encoder is not None:
+            info["encoder"], enc_tensors = artifact.encoder_part(view.encoder)
+            tensors.update(enc_tensors)
+        return artifact.write(path, tensors, {**(meta or {}), **info})
+
+
+_CRITIC_HEAD = "features_extractor.encoder.head."  # the critic's projection: training only
+
+
+def from_artifact(tensors: dict, meta: dict, device: str = "cpu") -> SacAgent:
+    """The agent a kept policy holds (see SacAgent.export)."""
+    from rrl_bench.algos import artifact
+
+    cfg = SacConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in meta["config"].items()})
+    encoder = artifact.rebuild_encoder(meta["encoder"], tensors, device) if meta.get("encoder") else None
+    raw = {k: spaces.Box(-np.inf, np.inf, tuple(shape), np.float32) for k, shape in meta["vector_shapes"].items()}
+    if meta["stack_key"] is not None:  # the view reads the camera count only
+        raw["pixels"] = spaces.Box(0, 255, (meta["n_cams"], 1, 1, 3), np.uint8)
+    keys = tuple(k for k in (meta["stack_key"], *meta["vector_keys"]) if k)
+    view = ObservationView(keys, spaces.Dict(raw), meta["frame_stack"], meta["frame_size"], encoder)
+    low, high = tensors["action/low"].numpy(), tensors["action/high"].numpy()
+    action_space = spaces.Box(low, high, dtype=low.dtype)
+    with torch.random.fork_rng(devices=[]):  # the critics' init draws from torch's global RNG
+        policy = RadPolicy(view.space, action_space, lambda _: 0.0,
+                           **_policy_kwargs(cfg, view, frozen=VARIANTS[meta["variant"]].frozen == "rad"))
+    missing, unexpected = policy.actor.load_state_dict(artifact.unprefixed("actor", tensors), strict=False)
+    dropped = policy.actor.head is not None
+    if unexpected or any(not (dropped and k.startswith(_CRITIC_HEAD)) for k in missing):
+        raise artifact.PolicyFileError(f"the policy file's actor does not fit its recorded shapes "
+                                       f"({len(missing)} missing, {len(unexpected)} unexpected keys)")
+    return SacAgent(policy.to(device), view, meta["provenance"])
+
 
 def _encoder_provenance(variant: Variant, encoder, model: RadSAC | None, rad_source: dict | None) -> dict:
     if variant.frozen == "features":
