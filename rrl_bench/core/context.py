@@ -50,6 +50,8 @@ class RunContext:
     # CPU threads this run may use: the executor's per-run share (None: the run was not given
     # one; each trainer then keeps its own default)
     threads: int | None = None
+    # the Fixed RAD Encoder's source run, as the run layer resolved it (None: derive it from spec)
+    rad_source: RunSpec | None = None
 
     def env_kwargs(self, pixels: bool, condition: str | None = None) -> dict:
         """Keyword arguments of rrl_bench.envs.factory.make for this run's envs (default: the

@@ -14,6 +14,7 @@ import traceback
 from rrl_bench.core.context import RunContext
 from rrl_bench.run.evaluate import evaluate, score
 from rrl_bench.run.policies import export_policy
+from rrl_bench.run.shared_inputs import RadSourceInput, shared_inputs
 from rrl_bench.run.trainers import trainer_for
 from rrl_bench.core.methods import get_method
 from rrl_bench.core.profiles import PROFILES
@@ -39,8 +40,10 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
     was_done = before.get("state") == "done" and (store.run_dir(spec) / "provenance.json").exists()
     run_dir = store.begin(spec, identity=_identity_of(spec))
     method, task, profile = get_method(spec.method), get_task(spec.task), PROFILES[spec.profile]
+    sources = [n.spec for n in shared_inputs(spec) if isinstance(n, RadSourceInput)]
     ctx = RunContext(spec, method, task, profile, run_dir, device=device, threads=threads,
-                     progress=lambda phase, done, total: progress(spec.label, phase, done, total))
+                     progress=lambda phase, done, total: progress(spec.label, phase, done, total),
+                     rad_source=sources[0] if sources else None)
     segment = None if was_done else segments.begin(run_dir, machine(), threads)
     try:
         t0 = time.perf_counter()

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -75,14 +75,25 @@ class VAEInput:
         vae_entry(get_task(self.task), PROFILES[self.profile], RunStore(store_root), progress=progress)
 
 
+def rad_source_spec(spec: RunSpec) -> RunSpec:
+    """The spec of the RAD run a Fixed RAD Encoder run freezes the encoder of: with its own
+    identity when the run has one (so it is the suite's own RAD run of that task and seed),
+    else derived as stores without identities derived it."""
+    from rrl_bench.algos.sac.trainer import fixed_rad_source
+    from rrl_bench.run.identity import with_identity
+
+    source = fixed_rad_source(spec)
+    return with_identity(replace(source, identity=""))[0] if spec.identity else source
+
+
 def shared_inputs(spec: RunSpec) -> list:
     """What this run reads that other runs may read too, in build order (demos before the VAE)."""
     method, task = get_method(spec.method), get_task(spec.task)
     if method.algorithm == "sac":
-        from rrl_bench.algos.sac.trainer import fixed_rad_source, needs_rad_source
+        from rrl_bench.algos.sac.trainer import needs_rad_source
 
         if needs_rad_source(method, spec.encoder_weights):  # no demos, no VAE
-            return [RadSourceInput(fixed_rad_source(spec))]
+            return [RadSourceInput(rad_source_spec(spec))]
     if task.family == "dmc":  # no expert demonstrations on DMC; the VAE trains on random actions
         return [VAEInput(task.id, spec.profile)] if method.encoder == "vae" else []
     needs = []

@@ -161,3 +161,14 @@ def test_a_record_without_a_key_is_taken_as_it_is(tmp_path):
     assert store.is_done(spec, ["clean"], 3)
     assert runner.evaluate_into_store(store, spec, None, "clean", 3) == {"condition": "clean", "n_episodes": 9}
     assert stamp({"a": 1}, "clean", [1, 2])["episode_seeds"] == [1, 2]
+
+
+def test_a_fixed_rad_runs_source_is_the_suites_own_rad_run():
+    from rrl_bench import __version__
+    from rrl_bench.core.store import RunSpec
+    from rrl_bench.run.identity import with_identity
+    from rrl_bench.run.shared_inputs import RadSourceInput, rad_source_spec, shared_inputs
+
+    fixed = with_identity(RunSpec("dmc/walker-walk", "Fixed RAD Encoder", 1, "smoke", "none", __version__))[0]
+    rad = with_identity(RunSpec("dmc/cartpole-swingup", "RAD", 1, "smoke", "none", __version__))[0]
+    assert rad_source_spec(fixed) == rad and shared_inputs(fixed) == [RadSourceInput(rad)]

@@ -136,7 +136,7 @@ def fixed_rad_weights(ctx: RunContext) -> tuple[dict | None, dict]:
         if not path.is_file():
             raise FileNotFoundError(f"Fixed RAD Encoder: encoder weights file {path} does not exist")
         return torch.load(path, weights_only=True), {"weights": "file", "source": str(path)}
-    spec = fixed_rad_source(ctx.spec)
+    spec = ctx.rad_source or fixed_rad_source(ctx.spec)
     path = Checkpointer(ctx.store.run_dir(spec) / "train").latest("final")
     if path is None:  # the driver trains it first (rrl_bench.run.shared_inputs), never a trainer
         raise FileNotFoundError(f"Fixed RAD Encoder: the source run {spec.label} ({spec.run_id}) has not finished "

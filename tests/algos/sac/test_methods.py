@@ -278,7 +278,7 @@ def test_a_checkpoint_from_another_config_is_refused(tmp_path):
 
 def test_fixed_rad_encoder_without_its_source_fails_with_one_line(tmp_path):
     ctx = _ctx(tmp_path, "dmc/cartpole-swingup", "Fixed RAD Encoder")
-    assert shared_inputs.shared_inputs(ctx.spec) == [shared_inputs.RadSourceInput(sac.fixed_rad_source(ctx.spec))]
+    assert shared_inputs.shared_inputs(ctx.spec) == [shared_inputs.RadSourceInput(shared_inputs.rad_source_spec(ctx.spec))]
     with pytest.raises(FileNotFoundError, match="source run dmc/cartpole-swingup RAD s0 .* has not finished"):
         sac.train(ctx)
     assert not RunStore(tmp_path).run_dir(sac.fixed_rad_source(ctx.spec)).exists()  # no trainer trains another run
