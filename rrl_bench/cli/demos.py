@@ -71,8 +71,9 @@ def measure(task_id, episodes, seed, workers, as_json):
 @click.option("--task", "task_id", default=None, help="task id (its default demo set) [or give --file]")
 @click.option("--file", "path", type=click.Path(dir_okay=False, path_type=Path), default=None, help="a demo file")
 @click.option("--demos", "n", type=int, default=25, show_default=True, help="demos to train on (the set's first n)")
-@click.option("--source", type=click.Choice(["default", "expert"]), default="default", show_default=True,
-              help="default: the set runs use (human demos for door); expert: the task's expert")
+@click.option("--source", default="default", show_default=True,
+              help="default (= expert): the task's expert, the set runs use unless a method names another; "
+                   "or a recorded set of the task, e.g. human for adroit/door")
 @click.option("--episodes", type=int, default=20, show_default=True, help="evaluation episodes per BC seed")
 @click.option("--epochs", type=int, default=5, show_default=True, help="BC epochs (5 = the paper)")
 @click.option("--bc-seeds", default="0", show_default=True, help="comma-separated BC seeds")

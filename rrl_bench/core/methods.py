@@ -18,6 +18,7 @@ class MethodSpec:
     reward: str = "sparse"
     train_condition: str = "clean"  # e.g. sensor noise during training for RRL(Noise)
     demos: bool = False
+    demo_set: str = "default"  # which demos: the task's expert ("default") or a recorded set (demos DATASETS)
     options: tuple[tuple[str, object], ...] = field(default=())  # algorithm-specific switches
 
     @property
@@ -30,7 +31,7 @@ class MethodSpec:
     def describe(self) -> dict:
         return {"id": self.id, "description": self.description, "algorithm": self.algorithm,
                 "observations": list(self.observations), "encoder": self.encoder, "reward": self.reward,
-                "train_condition": self.train_condition, "demos": self.demos}
+                "train_condition": self.train_condition, "demos": self.demos, "demo_set": self.demo_set}
 
 
 class UnknownMethodError(ValueError):
@@ -57,10 +58,18 @@ METHODS: dict[str, MethodSpec] = {m.id: m for m in [
     _rrl("RRL(Dense)", "RRL with the (sign-corrected) dense reward", reward="dense"),
     _rrl("NPG(Vision)", "NPG on ResNet34 features + proprio, no demonstrations", algorithm="npg", demos=False),
     MethodSpec("DAPG(State)", "DAPG on the privileged state (upper reference)", "dapg", ("state",), demos=True),
+    # the paper's literal door setting: its 25 human demos (the default everywhere is the expert's)
+    MethodSpec("DAPG(State, human demos)", "DAPG(State) on the task's 25 human demos (door)", "dapg", ("state",),
+               demos=True, demo_set="human"),
+    _rrl("RRL(EfficientNet-Lite0, human demos)", "RRL(EfficientNet-Lite0) on the task's 25 human demos (door)",
+         "efficientnet_lite0", demo_set="human"),
+    _rrl("RRL(VAE, human demos)", "RRL(VAE) on the task's 25 human demos (door)", "vae", demo_set="human"),
     MethodSpec("NPG(State)", "NPG on the privileged state, no demonstrations", "npg", ("state",)),
     MethodSpec("BC(State)", "behaviour cloning on the privileged state", "bc", ("state",), demos=True),
     MethodSpec("FERM", "SAC + random-crop augmentation + demos + contrastive warm-up, pixels + proprio", "sac",
                ("pixels", "proprio"), demos=True, options=(("variant", "ferm"),)),
+    MethodSpec("FERM(human demos)", "FERM with the task's 25 human demos in its buffer (door)", "sac",
+               ("pixels", "proprio"), demos=True, demo_set="human", options=(("variant", "ferm"),)),
     MethodSpec("RAD", "SAC + random-crop augmentation on pixels", "sac", ("pixels",), options=(("variant", "rad"),)),
     MethodSpec("SAC+RRL", "SAC on frozen ResNet34 features, frame stack 3", "sac", ("features",), encoder="resnet34",
                options=(("variant", "features"),)),

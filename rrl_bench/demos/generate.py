@@ -97,9 +97,12 @@ NO_NOISE = ActionNoise()
 # and other consumers (SAC demo pre-fill, the VAE's expert replay) read `actions` as the
 # executed action, which a noisy set breaks. Meta-World sets stay clean and keep their keys.
 DEFAULT_NOISE: dict[str, ActionNoise] = {}
-# Tasks whose default demos are a checked-in dataset rather than expert rollouts: door uses
-# the paper's 25 human demos (imported by state; see demos/README.md and rebuild.py).
-DATASETS: dict[str, str] = {"adroit/door": "adroit_door-human-n25.h5"}
+# Recorded demo sets (checked-in datasets, not expert rollouts), by task and name. Every task's
+# default set is its expert's; a method asks for a recorded one by name (MethodSpec.demo_set).
+# door "human": the paper's 25 human teleoperation demos, imported by state (demos/README.md,
+# rebuild.py). They reach the task's success in 7 of 25 recordings and BC on them is 0% closed
+# loop, so the reference door runs use the released door policy's demos (docs/demos.md).
+DATASETS: dict[str, dict[str, str]] = {"adroit/door": {"human": "adroit_door-human-n25.h5"}}
 
 
 @dataclass(frozen=True)
@@ -151,15 +154,12 @@ def get_demos(task_id: str, n: int, seed: int = 0, cache_dir: str | os.PathLike 
               noise: ActionNoise | None = None, source: str = "default") -> DemoSet:
     """The demo set for (task, n, seed): a checked-in dataset, a cached set, or generated once.
 
-    source: "default" uses the task's checked-in dataset where it has one (DATASETS: the
-    human door demos; their first n, seed ignored), the expert otherwise; "expert" always
-    uses the expert. noise: None for the task's default (DEFAULT_NOISE), NO_NOISE for clean
-    expert rollouts.
+    source: "default" (the same as "expert") for the task's expert rollouts, or the name of a
+    recorded set of the task (DATASETS, e.g. door's "human": its first n, seed ignored).
+    noise: None for the task's default (DEFAULT_NOISE), NO_NOISE for clean expert rollouts.
     """
     if source not in ("default", "expert"):
-        raise ValueError(f"source must be 'default' or 'expert', got {source!r}")
-    if source == "default" and task_id in DATASETS:
-        return dataset_demos(task_id, n)
+        return dataset_demos(task_id, n, source)
     cfg = GenerateConfig(task_id, n, seed, max_attempts, workers, noise)
     cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     target = cache_dir / cache_filename(cfg)
@@ -175,9 +175,18 @@ def get_demos(task_id: str, n: int, seed: int = 0, cache_dir: str | os.PathLike 
         return save_demos(generate_demos(cfg, progress=progress), target)
 
 
-def dataset_demos(task_id: str, n: int) -> DemoSet:
-    """The first n episodes of the task's checked-in dataset (DATASETS)."""
-    path = CHECKED_IN_DIR / DATASETS[task_id]
+def dataset_path(task_id: str, name: str) -> Path:
+    """The checked-in file of the task's recorded set `name` (DATASETS)."""
+    sets = DATASETS.get(task_id, {})
+    if name not in sets:
+        allowed = ", ".join(["default", "expert", *sets])
+        raise ValueError(f"{task_id} has no demo set {name!r} (allowed: {allowed})")
+    return CHECKED_IN_DIR / sets[name]
+
+
+def dataset_demos(task_id: str, n: int, name: str) -> DemoSet:
+    """The first n episodes of the task's recorded set `name` (DATASETS)."""
+    path = dataset_path(task_id, name)
     if not path.is_file():
         raise DemoFormatError(f"{task_id}: its demo dataset {path} is missing; demos/README.md says how to rebuild it")
     ds = load_demos(path)
@@ -329,5 +338,5 @@ def rollout(env, expert, seed: int, info: dict | None = None, noise: ActionNoise
     return make_episode(states, proprio, actions, rewards, success, sim_states, seed=seed, info=info)
 
 
-__all__ = ["get_demos", "DEMO_SEED", "dataset_demos", "DATASETS", "generate_demos", "GenerateConfig", "ActionNoise", "NO_NOISE", "DEFAULT_NOISE", "ExpertError", "rollout", "cache_filename", "find_cached", "measure_expert",
+__all__ = ["get_demos", "DEMO_SEED", "dataset_demos", "dataset_path", "DATASETS", "generate_demos", "GenerateConfig", "ActionNoise", "NO_NOISE", "DEFAULT_NOISE", "ExpertError", "rollout", "cache_filename", "find_cached", "measure_expert",
            "default_cache_dir", "CHECKED_IN_DIR"]

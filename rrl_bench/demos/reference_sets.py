@@ -2,9 +2,11 @@
 
     python -m rrl_bench.demos.reference_sets ../shared/third_party/hand_dapg [--out demos]
 
-- adroit/door: the 25 human demos of the hand_dapg release, imported by state
-  (rebuild.py "observed" mode); the set every door method uses by default (DATASETS).
-- adroit/hammer, pen, relocate: 25 successful episodes of the released DAPG policies.
+- adroit/door, hammer, pen, relocate: 25 successful episodes of the released DAPG policies
+  (every Adroit method's default set).
+- adroit/door "human": the 25 human demos of the hand_dapg release, imported by state
+  (rebuild.py "observed" mode); the paper's literal door setting, for the methods that name
+  it (MethodSpec.demo_set, DATASETS).
 - mjrl/peg-insertion, mjrl/reacher: 25 episodes of Meta-World's scripted policies.
 - robosuite/lift, stack, door, pick-place-can: 25 episodes of the project's scripted Panda experts
   (`rrl_bench/demos/experts/panda.py`; build them alone with `--robosuite`).
@@ -23,7 +25,7 @@ from rrl_bench.demos.generate import CHECKED_IN_DIR, DATASETS, get_demos
 
 N = 25
 ROBOSUITE_TASKS = ("robosuite/lift", "robosuite/stack", "robosuite/door", "robosuite/pick-place-can")
-EXPERT_TASKS = ("adroit/hammer", "adroit/pen", "adroit/relocate", "mjrl/peg-insertion", "mjrl/reacher",
+EXPERT_TASKS = ("adroit/door", "adroit/hammer", "adroit/pen", "adroit/relocate", "mjrl/peg-insertion", "mjrl/reacher",
                 *ROBOSUITE_TASKS)
 HUMAN_DOOR = "door-v0_demos.pickle"
 
@@ -36,7 +38,7 @@ def build(hand_dapg: Path, out: Path = CHECKED_IN_DIR, workers: int = 1) -> list
     human = import_pickle(hand_dapg / HUMAN_DOOR, "adroit/door", progress=True)
     provenance = {**SOURCE, "source_path": f"dapg/demonstrations/{HUMAN_DOOR}", "collected_by": "human teleoperation"}
     human = replace(human, source={**human.source, **provenance, "path": HUMAN_DOOR})
-    written = [save_demos(human, out / DATASETS["adroit/door"]).path]
+    written = [save_demos(human, out / DATASETS["adroit/door"]["human"]).path]
     return written + build_expert_sets(EXPERT_TASKS, out, workers)
 
 

@@ -42,14 +42,14 @@ def algorithm_config(method_id: str, task_id: str, profile: str) -> dict | None:
 
 
 @lru_cache(maxsize=None)
-def demo_key(task_id: str, n: int) -> dict:
-    """The demo set a run reads, by content: what get_demos(task, n, seed=DEMO_SEED) returns."""
-    from rrl_bench.demos.generate import CHECKED_IN_DIR, DATASETS, DEMO_SEED, GenerateConfig, cache_filename
+def demo_key(task_id: str, n: int, demo_set: str = "default") -> dict:
+    """The demo set a run reads, by content: what get_demos(task, n, seed=DEMO_SEED, source=demo_set) returns."""
+    from rrl_bench.demos.generate import DEMO_SEED, GenerateConfig, cache_filename, dataset_path
 
-    if task_id in DATASETS:
-        path = CHECKED_IN_DIR / DATASETS[task_id]
+    if demo_set not in ("default", "expert"):
+        path = dataset_path(task_id, demo_set)
         sha = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
-        return {"kind": "dataset", "file": DATASETS[task_id], "sha256": sha, "n": n}
+        return {"kind": "dataset", "file": path.name, "sha256": sha, "n": n}
     # the name hashes task, backend, n, seed, expert and its version, noise, format and library versions
     return {"kind": "expert", "file": cache_filename(GenerateConfig(task_id, n, DEMO_SEED)), "n": n}
 
@@ -62,7 +62,7 @@ def demo_count(method_id: str, task_id: str, profile: str) -> int | None:
     return int(algorithm_config(method_id, task_id, profile)["n_demos"])
 
 
-def vae_recipe(task_id: str, profile: str) -> dict:
+def vae_recipe(task_id: str, profile: str, demo_set: str = "default") -> dict:
     """What shapes RRL(VAE)'s weights, short of its images: the training config and recipe, sizes,
     shadow size, the VAE code's hash and the demo set the expert quarter replays (by its key:
     the cache entry's own key hashes the episodes' actions, which needs the set loaded)."""
@@ -72,7 +72,8 @@ def vae_recipe(task_id: str, profile: str) -> dict:
     from rrl_bench.encoders.vae_cache import code_version
 
     task, prof = get_task(task_id), PROFILES[profile]
-    demos = None if task.family == "dmc" else demo_key(task_id, config_for(profile, task_id, pixels=True).n_demos)
+    demos = None if task.family == "dmc" else demo_key(task_id, config_for(profile, task_id, pixels=True).n_demos,
+                                                          demo_set)
     recipe = {"task": task_id, "config": VAE_CONFIGS[profile].as_dict(), "recipe": vae_data.PAPER_RECIPE.as_dict(),
               "demos": demos, "image_size": vae.IMAGE_SIZE, "latent_dim": vae.LATENT_DIM,
               "shadow_size": prof.shadow_size, "code_version": code_version()}
@@ -86,7 +87,7 @@ def encoder_identity(method_id: str, task_id: str, profile: str, encoder_weights
         return None
     out = {"id": method.encoder, "weights": str(encoder_weights)}
     if method.encoder == "vae":
-        out["vae"] = vae_recipe(task_id, profile)
+        out["vae"] = vae_recipe(task_id, profile, method.demo_set)
     return out
 
 
@@ -98,9 +99,10 @@ def resolve(task_id: str, method_id: str, seed: int, profile: str, encoder_weigh
         "method_record": {"algorithm": method.algorithm, "observations": list(method.observations),
                           "encoder": method.encoder, "reward": method.reward,
                           "train_condition": method.train_condition, "demos": method.demos,
+                          "demo_set": method.demo_set,
                           "options": _jsonable(dict(method.options))},
         "config": algorithm_config(method_id, task_id, profile),
-        "demos": demo_key(task.id, n_demos) if n_demos else None,
+        "demos": demo_key(task.id, n_demos, method.demo_set) if n_demos else None,
         "encoder": encoder_identity(method_id, task_id, profile, encoder_weights),
         "image_size": prof.image_size, "shadow_size": prof.shadow_size,
         "horizon": prof.horizon(task.horizon), "cameras": list(task.cameras),

@@ -62,18 +62,18 @@ def _vae_keys_now(spec: RunSpec, store: RunStore) -> list[str] | None:
     from rrl_bench.algos.dapg.vae_encoder import VAE_CONFIGS
     from rrl_bench.core.profiles import PROFILES
     from rrl_bench.demos.format import load_demos
-    from rrl_bench.demos.generate import DATASETS, DEMO_SEED, GenerateConfig, dataset_demos, find_cached, first_n
+    from rrl_bench.demos.generate import DEMO_SEED, GenerateConfig, dataset_demos, find_cached, first_n
     from rrl_bench.encoders import vae_data
     from rrl_bench.encoders.vae_cache import EQUIVALENT_CODE_VERSIONS, cache_key
     from rrl_bench.tasks import get_task
     from rrl_bench.util import seeding
 
-    task, profile = get_task(spec.task), PROFILES[spec.profile]
+    task, profile, demo_set = get_task(spec.task), PROFILES[spec.profile], get_method(spec.method).demo_set
     expert = None
     if task.family != "dmc":
         n = config_for(profile.name, task.id, pixels=True).n_demos
-        if task.id in DATASETS:
-            demos = dataset_demos(task.id, n)
+        if demo_set not in ("default", "expert"):
+            demos = dataset_demos(task.id, n, demo_set)
         else:  # read where it lies, without get_demos' lock file: migration writes nothing beside the runs
             path = find_cached(GenerateConfig(task.id, n, DEMO_SEED), store.demos_dir)
             if path is None:
@@ -193,7 +193,10 @@ def _stale(store: RunStore, spec: RunSpec, reason: str, report: MigrationReport)
     report.stale[spec.run_id] = reason
 
 
-def migrate_run(store: RunStore, run_dir: Path, draws: Draws, report: MigrationReport, echo=print) -> None:
+def migrate_run(store: RunStore, run_dir: Path, draws: Draws, report: MigrationReport, echo=print,
+                renames: dict[str, str] | None = None) -> None:
+    """renames: method id -> the method a run of it becomes when it no longer matches its own but
+    matches that one (a setting that moved to a method of its own, e.g. door's human demos)."""
     from rrl_bench.encoders.weights import weights_label
 
     fields = read_json(run_dir / "spec.json")
@@ -207,7 +210,6 @@ def migrate_run(store: RunStore, run_dir: Path, draws: Draws, report: MigrationR
         return
     method = get_method(spec.method)
     label = weights_label(method.encoder, spec.encoder_weights) if method.encoder else spec.encoder_weights
-    identity = resolve(spec.task, spec.method, spec.seed, spec.profile, label)
     prov_path = run_dir / "provenance.json"
     status = store.status(spec)
     state = status.get("state")
@@ -220,13 +222,21 @@ def migrate_run(store: RunStore, run_dir: Path, draws: Draws, report: MigrationR
         _stale(store, spec, reason, report)
         echo(f"stale {spec.run_id} {spec.label}: {reason}")
         return
-    diffs = differences(spec, identity, read_json(prov_path), store)
-    if diffs:
+    prov = read_json(prov_path)
+    own = None  # how the run differs from its own method: the reason given when nothing matches
+    for method_id in [spec.method, *([renames[spec.method]] if spec.method in (renames or {}) else [])]:
+        identity = resolve(spec.task, method_id, spec.seed, spec.profile, label)
+        found = differences(replace(spec, method=method_id), identity, prov, store)
+        own = found if own is None else own
+        if not found:
+            break
+    else:
+        diffs = own
         reason = "; ".join(diffs[:3]) + (f"; and {len(diffs) - 3} more" if len(diffs) > 3 else "")
         _stale(store, spec, reason, report)
         echo(f"stale {spec.run_id} {spec.label}: {reason}")
         return
-    new = replace(spec, encoder_weights=label, identity=identity_hash(identity))
+    new = replace(spec, method=method_id, encoder_weights=label, identity=identity_hash(identity))
     new_dir = store.run_dir(new)
     if new_dir.exists():
         reason = f"its new id {new.run_id} is taken by another run"
@@ -278,12 +288,12 @@ def rewrite_results(root: Path, report: MigrationReport) -> None:
             report.results_files.append(str(path))
 
 
-def migrate_store(root: Path | str, echo=print) -> MigrationReport:
+def migrate_store(root: Path | str, echo=print, renames: dict[str, str] | None = None) -> MigrationReport:
     root = Path(root)
     if not (root / "_store").is_dir():
         raise FileNotFoundError(f"{root}: not a run store (no _store/ folder)")
     store, draws, report = RunStore(root), Draws(), MigrationReport()
     for run_dir in sorted(p for p in (root / "_store").iterdir() if (p / "spec.json").is_file()):
-        migrate_run(store, run_dir, draws, report, echo)
+        migrate_run(store, run_dir, draws, report, echo, renames)
     rewrite_results(root, report)
     return report

@@ -33,12 +33,13 @@ from rrl_bench.tasks import get_task
 class DemoSetInput:
     task: str
     n: int
+    demo_set: str = "default"
 
     def build(self, store_root: Path, workers: int, progress: bool = True) -> None:
         from rrl_bench.demos import get_demos
 
         get_demos(self.task, self.n, seed=DEMO_SEED, cache_dir=RunStore(store_root).demos_dir, workers=workers,
-                  progress=progress)
+                  progress=progress, source=self.demo_set)
 
 
 @dataclass(frozen=True)
@@ -68,11 +69,13 @@ class RadSourceInput:
 class VAEInput:
     task: str
     profile: str
+    demo_set: str = "default"
 
     def build(self, store_root: Path, workers: int, progress: bool = True) -> None:
         from rrl_bench.algos.dapg.vae_encoder import vae_entry
 
-        vae_entry(get_task(self.task), PROFILES[self.profile], RunStore(store_root), progress=progress)
+        vae_entry(get_task(self.task), PROFILES[self.profile], RunStore(store_root), progress=progress,
+                  demo_set=self.demo_set)
 
 
 def rad_source_spec(spec: RunSpec) -> RunSpec:
@@ -100,17 +103,19 @@ def shared_inputs(spec: RunSpec) -> list:
     if method.algorithm in ("dapg", "bc") and method.demos:
         from rrl_bench.algos.dapg.config import config_for
 
-        needs.append(DemoSetInput(task.id, config_for(spec.profile, task.id, method.needs_pixels).n_demos))
+        needs.append(DemoSetInput(task.id, config_for(spec.profile, task.id, method.needs_pixels).n_demos,
+                                  method.demo_set))
     elif method.algorithm == "sac" and method.demos:
         from rrl_bench.algos.sac.trainer import input_kind
         from rrl_bench.algos.sac.config import config_for
 
-        needs.append(DemoSetInput(task.id, config_for(spec.profile, task, input_kind(method.observations)).n_demos))
+        needs.append(DemoSetInput(task.id, config_for(spec.profile, task, input_kind(method.observations)).n_demos,
+                                  method.demo_set))
     if method.encoder == "vae":
         from rrl_bench.algos.dapg.config import config_for
 
-        needs += [DemoSetInput(task.id, config_for(spec.profile, task.id, pixels=True).n_demos),
-                  VAEInput(task.id, spec.profile)]
+        needs += [DemoSetInput(task.id, config_for(spec.profile, task.id, pixels=True).n_demos, method.demo_set),
+                  VAEInput(task.id, spec.profile, method.demo_set)]
     return list(dict.fromkeys(needs))
 
 

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rrl_bench.core.methods import METHODS
+from rrl_bench.demos.generate import DATASETS
 from rrl_bench.perturb import get_condition
 from rrl_bench.core.profiles import PROFILES
 from rrl_bench.run.trainers import unavailable_reason
@@ -141,6 +142,11 @@ def validate_suite(raw: dict, where: str, profile: str | None = None, check_avai
             reason = unavailable_reason(METHODS[m])
             if reason:
                 fail("methods", reason)
+    for m in methods:  # a method that names a recorded demo set needs it on every task
+        wanted = METHODS[m].demo_set
+        lacking = [t for t in tasks if wanted not in ("default", "expert") and wanted not in DATASETS.get(t, {})]
+        if METHODS[m].demos and lacking:
+            fail("methods", f"{m!r} learns from demo set {wanted!r}, which {', '.join(lacking)} does not have")
     conditions = string_list("conditions", None)
     for c in conditions:
         try:

@@ -55,7 +55,7 @@ def test_every_hashed_field_changes_the_run_id(task, method, weights):
 
 
 def test_resolved_inputs_not_names():
-    door = resolve("adroit/door", "DAPG(State)", 0, "cpu", "none")
+    door = resolve("adroit/door", "DAPG(State, human demos)", 0, "cpu", "none")
     assert door["demos"]["kind"] == "dataset" and len(door["demos"]["sha256"]) == 64
     assert door["config"]["trajectories"] == 100 and door["horizon"] > 0 and door["cameras"]
     hammer = resolve("adroit/hammer", "DAPG(State)", 0, "cpu", "none")
@@ -172,3 +172,34 @@ def test_a_fixed_rad_runs_source_is_the_suites_own_rad_run():
     fixed = with_identity(RunSpec("dmc/walker-walk", "Fixed RAD Encoder", 1, "smoke", "none", __version__))[0]
     rad = with_identity(RunSpec("dmc/cartpole-swingup", "RAD", 1, "smoke", "none", __version__))[0]
     assert rad_source_spec(fixed) == rad and shared_inputs(fixed) == [RadSourceInput(rad)]
+
+
+def test_door_runs_on_the_expert_set_and_the_human_variant_on_the_human_set():
+    from rrl_bench import __version__
+    from rrl_bench.core.store import RunSpec
+    from rrl_bench.demos.generate import CHECKED_IN_DIR, DATASETS, GenerateConfig, cache_filename
+    from rrl_bench.run.identity import resolve, with_identity
+
+    expert = resolve("adroit/door", "DAPG(State)", 0, "cpu", "none")["demos"]
+    human = resolve("adroit/door", "DAPG(State, human demos)", 0, "cpu", "none")["demos"]
+    assert expert == {"kind": "expert", "file": cache_filename(GenerateConfig("adroit/door", 25, 0)), "n": 25}
+    assert (CHECKED_IN_DIR / expert["file"]).is_file()  # checked in: no run generates it
+    assert human["kind"] == "dataset" and human["file"] == DATASETS["adroit/door"]["human"] and len(human["sha256"]) == 64
+    # a door run on the old (human) default had the old-style id; neither new run can reuse it
+    old = RunSpec("adroit/door", "DAPG(State)", 0, "cpu", "none", __version__)
+    ids = {old.run_id, with_identity(old)[0].run_id,
+           with_identity(RunSpec("adroit/door", "DAPG(State, human demos)", 0, "cpu", "none", __version__))[0].run_id}
+    assert len(ids) == 3
+
+
+def test_a_suite_that_names_a_demo_set_a_task_lacks_is_one_line(tmp_path):
+    import pytest
+
+    from rrl_bench.run.suites import SuiteError, load_suite
+
+    path = tmp_path / "bad.toml"
+    path.write_text('name = "bad"\nprofile = "smoke"\ntasks = ["adroit/door", "adroit/hammer"]\n'
+                    'methods = ["DAPG(State, human demos)"]\nseeds = [0]\nconditions = ["clean"]\n')
+    with pytest.raises(SuiteError) as err:
+        load_suite(str(path))
+    assert "\n" not in str(err.value) and "demo set 'human', which adroit/hammer does not have" in str(err.value)

@@ -78,3 +78,24 @@ def test_migrate_rekeys_a_matching_run_and_marks_a_changed_one_stale(tmp_path):
 
     again = CliRunner().invoke(main, ["store", "migrate", str(tmp_path)])  # a second pass changes nothing
     assert again.exit_code == 0 and stale_line in again.output and "re-keyed 0, stale 1 (already keyed 1" in again.output
+
+
+def test_rename_moves_a_run_whose_setting_became_a_method_of_its_own(tmp_path):
+    """A door DAPG(State) run on the human demos (the old default) becomes DAPG(State, human demos)."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    from rrl_bench.run.migrate import migrate_store
+
+    reference = Path(__file__).resolve().parents[2] / "reports" / "reference" / "_store"
+    src = next(p for p in sorted(reference.iterdir()) if (p / "spec.json").is_file()
+               and json.loads((p / "spec.json").read_text())["task"] == "adroit/door"
+               and json.loads((p / "spec.json").read_text())["method"] == "DAPG(State)")
+    shutil.copytree(src, tmp_path / "_store" / src.name)
+    plain = migrate_store(tmp_path, echo=lambda line: None)
+    assert list(plain.stale) == [src.name] and "demos" in plain.stale[src.name]  # no longer DAPG(State)'s inputs
+    (tmp_path / "_store" / src.name / "status.json").write_text(json.dumps({"state": "done"}))
+    renamed = migrate_store(tmp_path, echo=lambda line: None, renames={"DAPG(State)": "DAPG(State, human demos)"})
+    new = tmp_path / "_store" / renamed.rekeyed[src.name]
+    assert json.loads((new / "spec.json").read_text())["method"] == "DAPG(State, human demos)"

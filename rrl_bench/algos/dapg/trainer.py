@@ -114,7 +114,7 @@ def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[
     from rrl_bench.demos.generate import DEMO_SEED
     from rrl_bench.demos.replay import render_demos
 
-    demos = get_demos(ctx.task.id, n, seed=DEMO_SEED, cache_dir=ctx.store.demos_dir)
+    demos = get_demos(ctx.task.id, n, seed=DEMO_SEED, cache_dir=ctx.store.demos_dir, source=ctx.method.demo_set)
     cap = ctx.profile.horizon_cap
     episodes = list(demos.episodes)[:n]
     lengths = [min(ep.length, cap) if cap else ep.length for ep in episodes]  # the last state has no action

@@ -20,8 +20,10 @@ VAE_CONFIGS = {
 }
 
 
-def vae_entry(task: TaskSpec, profile: Profile, store: RunStore, progress: bool = False) -> Path:
-    """The task's cached VAE in the store's VAE folder, trained first if absent."""
+def vae_entry(task: TaskSpec, profile: Profile, store: RunStore, progress: bool = False,
+              demo_set: str = "default") -> Path:
+    """The task's cached VAE in the store's VAE folder, trained first if absent; its expert
+    quarter replays `demo_set` (the VAE's cache key hashes those actions)."""
     from rrl_bench.encoders.vae_cache import ensure_vae
 
     expert = None
@@ -31,7 +33,7 @@ def vae_entry(task: TaskSpec, profile: Profile, store: RunStore, progress: bool 
         from rrl_bench.demos.generate import DEMO_SEED
 
         n = config_for(profile.name, task.id, pixels=True).n_demos
-        demos = get_demos(task.id, n, seed=DEMO_SEED, cache_dir=store.demos_dir)
+        demos = get_demos(task.id, n, seed=DEMO_SEED, cache_dir=store.demos_dir, source=demo_set)
         # a dataset episode has no reset seed (human door demos): its actions replay from the
         # seed demo replay uses for it, which starts near, not at, the human's initial state
         expert = [(ep.seed if ep.seed is not None else seeding.episode_seed(0, i, "replay"), ep.actions)
@@ -55,7 +57,7 @@ def build_record(entry: Path, store_root: Path) -> dict:
 def vae_for_run(ctx: RunContext):
     from rrl_bench.encoders import build_encoder
 
-    entry = vae_entry(ctx.task, ctx.profile, ctx.store)
+    entry = vae_entry(ctx.task, ctx.profile, ctx.store, demo_set=ctx.method.demo_set)
     encoder = build_encoder("vae", weights=entry, device=ctx.device)
     record = build_record(entry, ctx.store.root)
     encoder.weights_id.update(source=f"{record['entry']}/weights.pt", vae=record)

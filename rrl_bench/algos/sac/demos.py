@@ -66,4 +66,4 @@ def load_demos(ctx, n: int):
     """The task's demo set (generated and cached beside the run store on first use)."""
     from rrl_bench.demos import get_demos
 
-    return get_demos(ctx.task.id, n, seed=DEMO_SEED, cache_dir=ctx.store.demos_dir)
+    return get_demos(ctx.task.id, n, seed=DEMO_SEED, cache_dir=ctx.store.demos_dir, source=ctx.method.demo_set)
