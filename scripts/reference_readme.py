@@ -25,8 +25,9 @@ def section(res: dict) -> str:
     pairs = sorted({(t, m) for t, m, _ in scores}, key=lambda tm: (res["tasks"].index(tm[0]),
                                                                    res["methods"].index(tm[1])))
     done = len({(r["task"], r["method"], seed) for r in res["scores"] for seed in r.get("per_seed", {})})
+    suites = ", ".join(f"`{s['suite']}`" for s in res.get("sources", []) if s.get("suite"))
     lines = [f"**{'Unfinished' if done < res['n_runs'] else 'Complete'}**: {done} of the {res['n_runs']} runs the "
-             "reference suites ask for are in (5 methods x 3 seeds on door and hammer, 2 x 3 on pen and relocate).",
+             f"reference suites ({suites}) ask for are in.",
              "", "| task | method | seeds | " + " | ".join(conditions) + " |",
              "|---|---|---|" + "---|" * len(conditions)]
     for task, method in pairs:

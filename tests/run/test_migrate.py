@@ -81,21 +81,30 @@ def test_migrate_rekeys_a_matching_run_and_marks_a_changed_one_stale(tmp_path):
 
 
 def test_rename_moves_a_run_whose_setting_became_a_method_of_its_own(tmp_path):
-    """A door DAPG(State) run on the human demos (the old default) becomes DAPG(State, human demos)."""
+    """A door DAPG(State) run on the human demos (door's default before its expert set) no
+    longer matches DAPG(State); with --rename it becomes DAPG(State, human demos)'s run.
+    The run is a checked-in reference run, put back as it was before migration."""
     import json
     import shutil
     from pathlib import Path
 
+    from rrl_bench.core.store import RunSpec
     from rrl_bench.run.migrate import migrate_store
 
     reference = Path(__file__).resolve().parents[2] / "reports" / "reference" / "_store"
     src = next(p for p in sorted(reference.iterdir()) if (p / "spec.json").is_file()
-               and json.loads((p / "spec.json").read_text())["task"] == "adroit/door"
-               and json.loads((p / "spec.json").read_text())["method"] == "DAPG(State)")
-    shutil.copytree(src, tmp_path / "_store" / src.name)
+               and json.loads((p / "spec.json").read_text())["method"] == "DAPG(State, human demos)")
+    fields = json.loads((src / "spec.json").read_text())
+    old = RunSpec(fields["task"], "DAPG(State)", fields["seed"], fields["profile"], fields["encoder_weights"],
+                  fields["code_version"])
+    assert old.run_id == json.loads((src / "status.json").read_text())["migrated_from"]
+    run = tmp_path / "_store" / old.run_id
+    shutil.copytree(src, run)
+    (run / "identity.json").unlink()
+    (run / "spec.json").write_text(old.canonical())
+    (run / "status.json").write_text(json.dumps({"state": "done"}))
     plain = migrate_store(tmp_path, echo=lambda line: None)
-    assert list(plain.stale) == [src.name] and "demos" in plain.stale[src.name]  # no longer DAPG(State)'s inputs
-    (tmp_path / "_store" / src.name / "status.json").write_text(json.dumps({"state": "done"}))
+    assert list(plain.stale) == [old.run_id] and "demos" in plain.stale[old.run_id]  # not DAPG(State)'s inputs now
+    (run / "status.json").write_text(json.dumps({"state": "done"}))
     renamed = migrate_store(tmp_path, echo=lambda line: None, renames={"DAPG(State)": "DAPG(State, human demos)"})
-    new = tmp_path / "_store" / renamed.rekeyed[src.name]
-    assert json.loads((new / "spec.json").read_text())["method"] == "DAPG(State, human demos)"
+    assert renamed.rekeyed == {old.run_id: src.name}  # the very id the reference store gave it
