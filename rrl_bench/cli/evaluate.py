@@ -61,6 +61,7 @@ def _same(again: dict, record: dict) -> bool:
 
 def evaluate_run(store, spec, agent, conditions: list[str], episodes: int, verify: bool = False) -> list[dict]:
     """Evaluate one run's agent under each condition into the store; one row per condition."""
+    from rrl_bench.core.context import sampler_from_env, threads_from_env
     from rrl_bench.core.profiles import PROFILES
     from rrl_bench.run.evaluate import evaluate, score
     from rrl_bench.run.runner import evaluate_into_store
@@ -71,7 +72,8 @@ def evaluate_run(store, spec, agent, conditions: list[str], episodes: int, verif
         path = store.eval_path(spec, condition)
         before = path.stat().st_mtime_ns if path.exists() else None
         t0 = time.perf_counter()
-        record = evaluate_into_store(store, spec, agent, condition, episodes)
+        record = evaluate_into_store(store, spec, agent, condition, episodes,  # the user's layout, as `run` takes it
+                                     cores=threads_from_env(), sampler=sampler_from_env())
         stored = before is not None and path.stat().st_mtime_ns == before  # kept, not evaluated again
         row = {"run_id": spec.run_id, "label": spec.label, "condition": condition, "stored": stored,
                "score": score(record), "metric": record["metric"], "n_episodes": record["n_episodes"],

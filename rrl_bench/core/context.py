@@ -18,6 +18,7 @@ from typing import Callable, Protocol
 import numpy as np
 
 from rrl_bench.core.methods import MethodSpec
+from rrl_bench.envs.lockstep import LAYOUT_ENV, Layout, choose_layout
 from rrl_bench.core.profiles import Profile
 from rrl_bench.core.store import RunSpec, RunStore
 from rrl_bench.util.files import atomic_write_text
@@ -52,6 +53,12 @@ class RunContext:
     threads: int | None = None
     # the Fixed RAD Encoder's source run, as the run layer resolved it (None: derive it from spec)
     rad_source: RunSpec | None = None
+    # a user's sampler layout (RRL_BENCH_SAMPLER, read where runs start); None: chosen per run
+    sampler: str | None = None
+
+    def layout(self, pixels: bool, **work) -> Layout:
+        """Where this run's envs live (envs.lockstep.choose_layout on the run's core share)."""
+        return choose_layout(pixels=pixels, cores=self.threads, override=self.sampler, **work)
 
     def env_kwargs(self, pixels: bool, condition: str | None = None) -> dict:
         """Keyword arguments of rrl_bench.envs.factory.make for this run's envs (default: the
@@ -95,6 +102,11 @@ def env_kwargs(task: TaskSpec, profile: Profile, condition: str, pixels: bool, r
     if reward is not None:
         kwargs["reward"] = reward
     return {**kwargs, "shadow_size": profile.shadow_size, "horizon": profile.horizon(task.horizon)}
+
+
+def sampler_from_env() -> str | None:
+    """RRL_BENCH_SAMPLER, read once where runs start, like RRL_BENCH_THREADS."""
+    return os.environ.get(LAYOUT_ENV, "").strip() or None
 
 
 def threads_from_env() -> int | None:

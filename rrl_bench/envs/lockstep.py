@@ -20,7 +20,8 @@ change EfficientNet-Lite0's features in the last bits), only where envs live and
 many threads Mesa renders with in the workers.
 
 Choose with RRL_BENCH_SAMPLER (`simple`, `overlapped`, `auto`, plus `,workers=W`,
-`,render_threads=T`); `auto` picks from the core count (`auto_layout`).
+`,render_threads=T`), which the executors read once where runs start and hand down in the
+run context; `auto` picks from the run's core share (`auto_layout`).
 """
 from __future__ import annotations
 
@@ -78,10 +79,8 @@ class Layout:
 
 
 def core_budget() -> int:
-    """Cores this run may use: the executor's per-run share (RRL_BENCH_THREADS, set when runs
-    share a machine or by the Ray executor), else every core of the machine."""
-    text = os.environ.get("RRL_BENCH_THREADS", "").strip()
-    return max(1, int(text)) if text.isdigit() else (os.cpu_count() or 1)
+    """Cores a run may use when it was given no share (`cores`): every core of the machine."""
+    return os.cpu_count() or 1
 
 
 def auto_layout(cores: int | None = None) -> Layout:
@@ -120,14 +119,14 @@ MIN_FRAMES = 1000  # below this many frames, starting workers (~1-2 s of CPU eac
 
 
 def choose_layout(pixels: bool = True, workers: int = 0, cores: int | None = None, frames: int | None = None,
-                  chunks: int | None = None) -> Layout:
-    """The layout a sampler uses: RRL_BENCH_SAMPLER if set (as given); else, for pixels, auto,
-    narrowed to what the work can use: fewer than MIN_FRAMES `frames` in all stays in the driver,
-    and one chunk at a time (`chunks` == 1: nothing to interleave) renders in the workers without
-    a second group. For state (no frames) the simple layout with `workers`, a config's own choice."""
-    text = os.environ.get(LAYOUT_ENV, "").strip()
-    if text:
-        return parse_layout(text, cores, source=LAYOUT_ENV)
+                  chunks: int | None = None, override: str | None = None) -> Layout:
+    """The layout a sampler uses: `override` if given (a user's RRL_BENCH_SAMPLER, as given; the
+    run context carries it); else, for pixels, auto on `cores` (the run's share), narrowed to what
+    the work can use: fewer than MIN_FRAMES `frames` in all stays in the driver, and one chunk at
+    a time (`chunks` == 1: nothing to interleave) renders in the workers without a second group.
+    For state (no frames) the simple layout with `workers`, a config's own choice."""
+    if override:
+        return parse_layout(override, cores, source=LAYOUT_ENV)
     if not pixels:
         return Layout("simple", int(workers), None, "default")
     layout = auto_layout(cores)

@@ -25,11 +25,13 @@ def stack_obs(obs_list: list[dict]) -> dict[str, np.ndarray]:
 
 
 def evaluate(agent, task: TaskSpec, condition: str, n_episodes: int, profile: Profile, *,
-             max_envs: int = 4, progress=lambda done, total: None, layout: Layout | None = None) -> dict:
+             max_envs: int = 4, progress=lambda done, total: None, layout: Layout | None = None,
+             cores: int | None = None, sampler: str | None = None) -> dict:
     """Mean-action episodes from the fixed eval seeds, `max_envs` in lockstep.
 
-    layout: where envs live (envpool). Without one: the machine's default for pixel agents,
-    the simple layout in the driver for state agents.
+    layout: where envs live (envs.lockstep). Without one: for pixel agents the run's sampler
+    override, else the default for `cores` (the run's share; None: every core); the simple
+    layout in the driver for state agents.
 
     Agents with per-episode state (the SAC family's frame stacks) give each batch of episodes
     its own act function through `agent.episodes(seeds)`, so batches may interleave; for the
@@ -39,7 +41,7 @@ def evaluate(agent, task: TaskSpec, condition: str, n_episodes: int, profile: Pr
     n_envs = min(max_envs, n_episodes)
     if layout is None:
         layout = choose_layout(pixels=agent.needs_pixels, frames=n_episodes * profile.horizon(task.horizon),
-                               chunks=-(-n_episodes // n_envs))
+                               chunks=-(-n_episodes // n_envs), cores=cores, override=sampler)
         if not agent.needs_pixels:
             layout = Layout("simple", 0, None, "default")
     make_kwargs = env_kwargs(task, profile, condition, agent.needs_pixels)  # the task's default reward

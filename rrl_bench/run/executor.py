@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 import rrl_bench
 from rrl_bench.util.procs import die_with_parent, worker_init
-from rrl_bench.core.context import threads_from_env
+from rrl_bench.core.context import sampler_from_env, threads_from_env
 from rrl_bench.core.methods import get_method
 from rrl_bench.util.progress import on_terminal
 from rrl_bench.run.runner import collect, run_one
@@ -91,12 +91,9 @@ def _queue_progress(q):
     return lambda label, phase, done, total: q.put((label, phase, done, total))
 
 
-def _pool_run(spec, conditions, episodes, root, q, threads):
-    # workers share the cores, not oversubscribe them; the variable is for what runs below the
-    # run context (env layouts, sampler processes)
-    os.environ["RRL_BENCH_THREADS"] = str(threads)
-    try:
-        return run_one(spec, conditions, episodes, root, progress=_queue_progress(q), threads=threads)
+def _pool_run(spec, conditions, episodes, root, q, threads, sampler):
+    try:  # workers share the cores (threads each), not oversubscribe them
+        return run_one(spec, conditions, episodes, root, progress=_queue_progress(q), threads=threads, sampler=sampler)
     except KeyboardInterrupt:  # Ctrl-C, or the driver died: run_one marked the run interrupted
         os._exit(130)  # leave now; a pool worker would otherwise go on to the next queued run
 
@@ -116,7 +113,7 @@ def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, 
     if workers <= 1:
         for spec in todo:
             try:
-                run_one(spec, *args, progress=board.update, threads=threads_from_env())
+                run_one(spec, *args, progress=board.update, threads=threads_from_env(), sampler=sampler_from_env())
             except Exception as exc:
                 if is_store_error(exc):  # every later run would fail the same way
                     raise
@@ -142,7 +139,7 @@ def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, 
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_init,
                                  initargs=(os.getpid(),)) as pool:
             threads = run_threads(workers)
-            futures = {pool.submit(_pool_run, spec, *args, q, threads): spec for spec in todo}
+            futures = {pool.submit(_pool_run, spec, *args, q, threads, sampler_from_env()): spec for spec in todo}
             try:
                 for fut in as_completed(futures):
                     spec = futures[fut]

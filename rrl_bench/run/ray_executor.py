@@ -32,6 +32,7 @@ import uuid
 from pathlib import Path, PurePosixPath
 
 import rrl_bench
+from rrl_bench.core.context import sampler_from_env
 from rrl_bench.run.runner import run_one
 from rrl_bench.run.shared_inputs import RadSourceInput, shared_inputs
 from rrl_bench.core.store import RunSpec, RunStore
@@ -90,14 +91,14 @@ def _scratch_root(run_id: str) -> Path:
 
 
 def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store_root: str, token: str,
-             done_files: dict[str, bytes], device: str = "cpu", threads: int = 1, sink=None) -> dict:
+             done_files: dict[str, bytes], device: str = "cpu", threads: int = 1, sink=None,
+             sampler: str | None = None) -> dict:
     """The body of one Ray task (plain function: tests call it in-process).
 
     Writes nothing in the run store except under train/ (and only when the store is shared);
     returns the run directory's other files for the driver to write.
     """
     spec = RunSpec(**spec_fields)
-    os.environ["RRL_BENCH_THREADS"] = str(threads)
     if sink is not None:
         sink.started.remote(spec.run_id, platform.node(), os.getpid())
     out = {"files": {}, "status": {}, "error": None, "traceback": None, "node": platform.node(),
@@ -132,7 +133,8 @@ def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store
         for need in shared_inputs(spec):  # the driver left these to the task: trained on its device
             if isinstance(need, RadSourceInput):
                 need.build(scratch, 1, progress=False, device=device, threads=threads)
-        run_one(spec, conditions, eval_episodes, str(scratch), progress=progress, device=device, threads=threads)
+        run_one(spec, conditions, eval_episodes, str(scratch), progress=progress, device=device, threads=threads,
+                sampler=sampler)
     except Exception as exc:
         out["error"] = f"{type(exc).__name__}: {exc}"
         out["traceback"] = traceback.format_exc(limit=8)
@@ -202,7 +204,7 @@ class _Driver:
                       for c in self.conditions if self.store.eval_path(spec, c).exists()}
         ref = remote.options(**options).remote(
             {k: getattr(spec, k) for k in spec.__dataclass_fields__}, self.conditions, self.suite.eval_episodes,
-            str(self.store.root.resolve()), token, done_files, device, threads, self.sink)
+            str(self.store.root.resolve()), token, done_files, device, threads, self.sink, sampler_from_env())
         self.pending[ref] = spec
 
     def poll(self) -> None:

@@ -26,10 +26,11 @@ from rrl_bench.tasks import get_task
 
 
 def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root: str,
-            progress=None, device: str = "cpu", threads: int | None = None) -> dict:
+            progress=None, device: str = "cpu", threads: int | None = None, sampler: str | None = None) -> dict:
     """Train and evaluate one run; returns its result record. Finished parts are reused.
 
-    threads: the run's CPU share, from the executor (None: not given; torch keeps its default)."""
+    threads: the run's CPU share, from the executor (None: not given; torch keeps its default).
+    sampler: a user's sampler layout (RRL_BENCH_SAMPLER, read by the executor), else None."""
     progress = progress or (lambda label, phase, done, total: None)
     if threads:
         import torch
@@ -43,7 +44,7 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
     sources = [n.spec for n in shared_inputs(spec) if isinstance(n, RadSourceInput)]
     ctx = RunContext(spec, method, task, profile, run_dir, device=device, threads=threads,
                      progress=lambda phase, done, total: progress(spec.label, phase, done, total),
-                     rad_source=sources[0] if sources else None)
+                     rad_source=sources[0] if sources else None, sampler=sampler)
     segment = None if was_done else segments.begin(run_dir, machine(), threads)
     try:
         t0 = time.perf_counter()
@@ -55,7 +56,8 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
         export_policy(agent, run_dir, spec)  # once; also for a run trained before policies were kept
         for condition in conditions:
             evaluate_into_store(store, spec, agent, condition, eval_episodes,
-                                progress=lambda d, n, c=condition: progress(spec.label, f"eval {c}", d, n))
+                                progress=lambda d, n, c=condition: progress(spec.label, f"eval {c}", d, n),
+                                cores=threads, sampler=sampler)
         if was_done:  # loaded, not trained: the training's provenance and times stand
             store.set_status(spec, "done", pid=before.get("pid"), started=before.get("started"),
                              evaluated=time.time(), error=None)
@@ -75,7 +77,8 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
 
 
 def evaluate_into_store(store: RunStore, spec: RunSpec, agent, condition: str, eval_episodes: int,
-                        progress=lambda done, total: None) -> dict:
+                        progress=lambda done, total: None, cores: int | None = None,
+                        sampler: str | None = None) -> dict:
     """The run's evaluation record for one condition: the stored one if present, else a new one,
     evaluated and written atomically. `run` and `evaluate` (stored policies) both write through here."""
     path = store.eval_path(spec, condition)
@@ -88,7 +91,8 @@ def evaluate_into_store(store: RunStore, spec: RunSpec, agent, condition: str, e
         stale = path.parent / "stale" / f"{condition}.{stored['condition_key']}.json"
         stale.parent.mkdir(parents=True, exist_ok=True)
         os.replace(path, stale)
-    summary = evaluate(agent, get_task(spec.task), condition, eval_episodes, PROFILES[spec.profile], progress=progress)
+    summary = evaluate(agent, get_task(spec.task), condition, eval_episodes, PROFILES[spec.profile], progress=progress,
+                       cores=cores, sampler=sampler)
     summary = stamp(summary, condition, seeds)
     atomic_write_json(path, summary)
     return summary

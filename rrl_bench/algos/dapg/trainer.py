@@ -31,7 +31,6 @@ from rrl_bench.algos.dapg.observations import ObservationPipeline
 from rrl_bench.algos.features import build_feature_encoder
 from rrl_bench.algos.run_loop import IterationLoop
 from rrl_bench.algos.dapg.sampler import LockstepSampler
-from rrl_bench.envs.lockstep import choose_layout
 from rrl_bench.tasks.spec import episode_success
 
 
@@ -125,7 +124,7 @@ def demo_pairs(ctx: RunContext, pipeline: ObservationPipeline, n: int) -> tuple[
     else:
         parts = []
         frames = sum(T + 1 for T in lengths)
-        layout = choose_layout(pixels=True, frames=frames)  # overlapped: workers render ahead while the driver encodes
+        layout = ctx.layout(pixels=True, frames=frames)  # overlapped: workers render ahead while the driver encodes
         for batch in render_demos(demos, "clean", image_size=ctx.profile.image_size,
                                   shadow_size=ctx.profile.shadow_size, episodes=list(range(len(episodes))),
                                   verify_state=False, max_steps=cap,
@@ -162,9 +161,9 @@ def train(ctx: RunContext) -> PolicyAgent:
     cfg = config_for(ctx.profile.name, ctx.task.id, pipeline.needs_pixels)
     make_kwargs = ctx.env_kwargs(pixels=pipeline.needs_pixels)
     iterations = 0 if algo == "bc" else cfg.iterations
-    layout = choose_layout(pixels=pipeline.needs_pixels, workers=cfg.workers,  # results do not depend on it
-                           frames=iterations * cfg.trajectories * make_kwargs["horizon"],
-                           chunks=-(-cfg.trajectories // cfg.n_envs))
+    layout = ctx.layout(pixels=pipeline.needs_pixels, workers=cfg.workers,  # results do not depend on it
+                        frames=iterations * cfg.trajectories * make_kwargs["horizon"],
+                        chunks=-(-cfg.trajectories // cfg.n_envs))
     extra = {"algorithm": algo, "config": asdict(cfg), "sampler": layout.describe(cfg.n_envs)}
     demo_obs = demo_act = None
     if ctx.method.demos:

@@ -13,6 +13,7 @@ from rrl_bench.algos.dapg.sampler import LockstepSampler
 from rrl_bench.algos.dapg.trainer import probe_obs_dim
 from rrl_bench.algos.features import build_feature_encoder
 from rrl_bench.envs.lockstep import EnvWorkerError, Layout
+from rrl_bench.core.context import sampler_from_env, threads_from_env
 from rrl_bench.core.methods import MethodSpec
 
 TASK = "adroit/door"
@@ -95,13 +96,15 @@ def test_layout_choice_from_cores_and_the_environment(monkeypatch):
     assert envpool.choose_layout(pixels=False, workers=3) == Layout("simple", 3, None, "default")
     assert envpool.choose_layout(pixels=True, cores=2, frames=999).workers == 0  # too little work for workers
     assert envpool.choose_layout(pixels=True, cores=2, chunks=1) == Layout("simple", 2, 0, "auto")
-    monkeypatch.setenv("RRL_BENCH_THREADS", "1")  # the executor's share when runs share the machine
-    assert envpool.choose_layout(pixels=True).kind == "simple"
-    monkeypatch.delenv("RRL_BENCH_THREADS")
-    monkeypatch.setenv(envpool.LAYOUT_ENV, "overlapped,workers=3,render_threads=2")
-    assert envpool.choose_layout(pixels=True) == Layout("overlapped", 3, 2, envpool.LAYOUT_ENV)
-    monkeypatch.setenv(envpool.LAYOUT_ENV, "simple")
-    assert envpool.choose_layout(pixels=True).kind == "simple"
+    assert envpool.choose_layout(pixels=True, cores=1).kind == "simple"  # the executor's share when runs share the machine
+    monkeypatch.setenv("RRL_BENCH_THREADS", "1")  # read where runs start (the run context), not here
+    assert envpool.choose_layout(pixels=True).workers == envpool.core_budget() == (os.cpu_count() or 1)
+    assert threads_from_env() == 1
+    override = "overlapped,workers=3,render_threads=2"
+    assert envpool.choose_layout(pixels=True, override=override) == Layout("overlapped", 3, 2, envpool.LAYOUT_ENV)
+    assert envpool.choose_layout(pixels=True, override="simple").kind == "simple"
+    monkeypatch.setenv(envpool.LAYOUT_ENV, override)
+    assert sampler_from_env() == override and envpool.choose_layout(pixels=True).source != envpool.LAYOUT_ENV
     for bad in ("fast", "overlapped,workers=0", "simple,threads=2", "overlapped,workers=x"):
         with pytest.raises(ValueError):
             envpool.parse_layout(bad, cores=2)
