@@ -124,7 +124,7 @@ def test_a_changed_preset_invalidates_only_the_records_that_used_it(tmp_path, us
     spec = RunSpec("adroit/door", "DAPG(State)", 0, "smoke", "none")
     calls = []
 
-    def fake_evaluate(agent, task, condition, n, profile, progress=None):
+    def fake_evaluate(agent, task, condition, n, profile, **kwargs):
         calls.append(condition)
         return {"condition": condition, "n_episodes": n, "metric": "success", "success_rate": 50.0,
                 "mean_return": 1.0, "episodes": [{"seed": s, "condition_params": {}} for s in eval_seeds(n)]}
