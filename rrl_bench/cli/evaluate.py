@@ -53,9 +53,11 @@ def _stored_episodes(store, spec) -> int | None:
 
 
 def _same(again: dict, record: dict) -> bool:
-    """What a fresh evaluation gives equals the stored record, timings aside (episodes, returns,
-    success, condition parameters, layout; the store's own stamps are not compared)."""
-    keys = [k for k in again if k != "seconds"]
+    """What a fresh evaluation gives equals the stored record (episodes, returns, success,
+    condition parameters), timings and the sampler layout aside: a layout moves envs between
+    processes, not results (tested in tests/algos/dapg/test_sampler_layouts.py), and the store's
+    own stamps are not compared."""
+    keys = [k for k in again if k not in ("seconds", "sampler")]
     return all(k in record for k in keys) and {k: again[k] for k in keys} == {k: record[k] for k in keys}
 
 
@@ -79,7 +81,8 @@ def evaluate_run(store, spec, agent, conditions: list[str], episodes: int, verif
                "score": score(record), "metric": record["metric"], "n_episodes": record["n_episodes"],
                "seconds": time.perf_counter() - t0}
         if verify and stored:
-            again = evaluate(agent, get_task(spec.task), condition, record["n_episodes"], PROFILES[spec.profile])
+            again = evaluate(agent, get_task(spec.task), condition, record["n_episodes"], PROFILES[spec.profile],
+                             cores=threads_from_env(), sampler=sampler_from_env())
             row["identical"] = _same(again, record)
             row["seconds"] = time.perf_counter() - t0
         rows.append(row)
