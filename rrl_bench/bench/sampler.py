@@ -14,7 +14,7 @@ since every sample costs that much CPU time somewhere and the machine has `cores
 It is printed three ways: from wall-clock costs at all `cores`; at the cores this command
 actually got (on a busy machine `cores` render processes speed up less than `cores`x);
 and from CPU time (process_time: waiting for a busy core does not count), the ceiling the
-machine has with its cores free. Then the sampler itself in each `--layout` (envpool
+machine has with its cores free. Then the sampler itself in each `--layout` (envs.lockstep
 specs), on 2 chunks of `--envs` trajectories (the cpu profile's 20 trajectories on 10
 envs have 2): samples/s, the share of each ceiling, and its own CPU time per sample
 (driver and workers), whose ratio to the stages' sum is its efficiency. The naive loop
@@ -301,7 +301,7 @@ def format_text(res: dict) -> str:
 @click.option("--steps", default=10, show_default=True, help="steps per episode")
 @click.option("--repeats", default=5, show_default=True)
 @click.option("--layout", "layouts", multiple=True,
-              help="sampler layout to time (repeatable; envpool spec, {cores} is the core count); "
+              help="sampler layout to time (repeatable; layout spec, {cores} is the core count); "
                    f"default: {'; '.join(DEFAULT_LAYOUTS)}")
 @click.option("--torch-threads", default="", help="comma-separated driver torch thread counts to time each layout "
               "at (default: the driver's current count)")

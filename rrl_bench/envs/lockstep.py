@@ -188,7 +188,7 @@ def _worker(conn, parent_pid: int, make_kwargs: dict, counts: list[int], render_
         conn.close()
 
 
-class EnvPool:
+class LockstepPool:
     """`groups` groups of `n_envs` envs each; group g's envs are split across the workers.
 
     send(g, cmd, payload) starts a command on group g (payload: one seed or action per
@@ -325,15 +325,15 @@ class EnvPool:
         self.close(force=exc[0] is not None)
 
 
-def pool_for(layout: Layout, make_kwargs: dict, n_envs: int) -> EnvPool:
-    return EnvPool(make_kwargs, n_envs, layout.groups, layout.workers, layout.render_threads)
+def pool_for(layout: Layout, make_kwargs: dict, n_envs: int) -> LockstepPool:
+    return LockstepPool(make_kwargs, n_envs, layout.groups, layout.workers, layout.render_threads)
 
 
 # -- running chunks ------------------------------------------------------------------------
 Chunk = Generator[tuple, list, object]
 
 
-def run_chunks(pool: EnvPool, chunks: Iterable[Chunk]) -> list:
+def run_chunks(pool: LockstepPool, chunks: Iterable[Chunk]) -> list:
     """Drive chunk coroutines over the pool's groups, round robin; their return values, in order.
 
     A chunk yields (cmd, payload) and is sent the group's results. With one group the
@@ -450,5 +450,5 @@ class Prefetch:
         self.queue.close()
 
 
-__all__ = ["Layout", "auto_layout", "parse_layout", "choose_layout", "EnvPool", "EnvWorkerError", "pool_for",
+__all__ = ["Layout", "auto_layout", "parse_layout", "choose_layout", "LockstepPool", "EnvWorkerError", "pool_for",
            "run_chunks", "Prefetch", "LAYOUT_ENV"]

@@ -6,7 +6,7 @@ one call, drops the frames and feeds the policy one batch. Reset seeds and actio
 come from streams named by (seed, iteration, trajectory index), so the result depends on
 the seed and the number of envs, not on timing or on the layout.
 
-Layouts (envpool): `simple` runs the chunks of N trajectories one after another;
+Layouts (envs.lockstep): `simple` runs the chunks of N trajectories one after another;
 `overlapped` keeps two groups of N envs in the workers and renders one group while the
 driver encodes the other's frames. Each chunk is the same coroutine with the same batch
 in both, so the paths are identical.
@@ -43,7 +43,7 @@ class PhaseTimes:
 
 
 class LockstepSampler:
-    """n_envs envs per group. layout: an envpool.Layout; without one, the simple layout with
+    """n_envs envs per group. layout: an envs.lockstep.Layout; without one, the simple layout with
     `workers` worker processes (0: envs in the driver), as before layouts existed."""
 
     def __init__(self, make_kwargs: dict, n_envs: int, workers: int = 0, layout: Layout | None = None):
@@ -70,7 +70,7 @@ class LockstepSampler:
         return paths
 
     def _chunk(self, idx: list[int], policy, pipeline, seed: int, iteration: int, deterministic: bool):
-        """Trajectories `idx`, started together on one group of envs (a coroutine: see envpool.run_chunks)."""
+        """Trajectories `idx`, started together on one group of envs (a coroutine: see envs.lockstep.run_chunks)."""
         seeds = [seeding.episode_seed(seed, i, f"train-reset-{iteration}") for i in idx]
         seeds += seeds[-1:] * (self.n_envs - len(idx))  # idle slots replay the last episode; dropped below
         rngs = None if deterministic else [seeding.rng(seed, "action-noise", iteration, i) for i in idx]

@@ -6,7 +6,7 @@ import signal
 import numpy as np
 import pytest
 
-from rrl_bench.envs import lockstep as envpool
+from rrl_bench.envs import lockstep
 from rrl_bench.algos.dapg.observations import ObservationPipeline
 from rrl_bench.algos.dapg.policy import GaussianMLP
 from rrl_bench.algos.dapg.sampler import LockstepSampler
@@ -62,7 +62,7 @@ def test_overlapped_layout_gives_the_simple_layouts_paths(pipeline):
 
 def test_a_worker_that_cannot_build_its_env_is_one_clear_error():
     with pytest.raises(EnvWorkerError, match=r"env worker 0 .* failed during start: UnknownTaskError"):
-        envpool.EnvPool(dict(KWARGS, task_id="adroit/nope"), 2, groups=2, workers=2)
+        lockstep.LockstepPool(dict(KWARGS, task_id="adroit/nope"), 2, groups=2, workers=2)
 
 
 def test_a_worker_that_dies_mid_run_is_one_clear_error(pipeline):
@@ -78,7 +78,7 @@ def test_a_worker_that_dies_mid_run_is_one_clear_error(pipeline):
 
 
 def test_an_exception_in_a_worker_step_names_it_and_keeps_its_traceback():
-    pool = envpool.EnvPool(KWARGS, 2, groups=1, workers=1)
+    pool = lockstep.LockstepPool(KWARGS, 2, groups=1, workers=1)
     try:
         pool.call(0, "reset", [0, 1])
         with pytest.raises(EnvWorkerError, match="failed during command: ValueError") as info:
@@ -89,25 +89,25 @@ def test_an_exception_in_a_worker_step_names_it_and_keeps_its_traceback():
 
 
 def test_layout_choice_from_cores_and_the_environment(monkeypatch):
-    monkeypatch.delenv(envpool.LAYOUT_ENV, raising=False)
+    monkeypatch.delenv(lockstep.LAYOUT_ENV, raising=False)
     monkeypatch.delenv("RRL_BENCH_THREADS", raising=False)
-    assert envpool.auto_layout(1) == Layout("simple", 0, None, "auto")
-    assert envpool.auto_layout(4).kind == "overlapped" and envpool.auto_layout(4).workers == 4
-    assert envpool.choose_layout(pixels=False, workers=3) == Layout("simple", 3, None, "default")
-    assert envpool.choose_layout(pixels=True, cores=2, frames=999).workers == 0  # too little work for workers
-    assert envpool.choose_layout(pixels=True, cores=2, chunks=1) == Layout("simple", 2, 0, "auto")
-    assert envpool.choose_layout(pixels=True, cores=1).kind == "simple"  # the executor's share when runs share the machine
+    assert lockstep.auto_layout(1) == Layout("simple", 0, None, "auto")
+    assert lockstep.auto_layout(4).kind == "overlapped" and lockstep.auto_layout(4).workers == 4
+    assert lockstep.choose_layout(pixels=False, workers=3) == Layout("simple", 3, None, "default")
+    assert lockstep.choose_layout(pixels=True, cores=2, frames=999).workers == 0  # too little work for workers
+    assert lockstep.choose_layout(pixels=True, cores=2, chunks=1) == Layout("simple", 2, 0, "auto")
+    assert lockstep.choose_layout(pixels=True, cores=1).kind == "simple"  # the executor's share when runs share the machine
     monkeypatch.setenv("RRL_BENCH_THREADS", "1")  # read where runs start (the run context), not here
-    assert envpool.choose_layout(pixels=True).workers == envpool.core_budget() == (os.cpu_count() or 1)
+    assert lockstep.choose_layout(pixels=True).workers == lockstep.core_budget() == (os.cpu_count() or 1)
     assert threads_from_env() == 1
     override = "overlapped,workers=3,render_threads=2"
-    assert envpool.choose_layout(pixels=True, override=override) == Layout("overlapped", 3, 2, envpool.LAYOUT_ENV)
-    assert envpool.choose_layout(pixels=True, override="simple").kind == "simple"
-    monkeypatch.setenv(envpool.LAYOUT_ENV, override)
-    assert sampler_from_env() == override and envpool.choose_layout(pixels=True).source != envpool.LAYOUT_ENV
+    assert lockstep.choose_layout(pixels=True, override=override) == Layout("overlapped", 3, 2, lockstep.LAYOUT_ENV)
+    assert lockstep.choose_layout(pixels=True, override="simple").kind == "simple"
+    monkeypatch.setenv(lockstep.LAYOUT_ENV, override)
+    assert sampler_from_env() == override and lockstep.choose_layout(pixels=True).source != lockstep.LAYOUT_ENV
     for bad in ("fast", "overlapped,workers=0", "simple,threads=2", "overlapped,workers=x"):
         with pytest.raises(ValueError):
-            envpool.parse_layout(bad, cores=2)
+            lockstep.parse_layout(bad, cores=2)
 
 
 def test_demo_replay_in_workers_gives_the_same_batches_in_order():
