@@ -3,7 +3,7 @@
 Who writes what:
 - The driver writes spec.json, status.json, eval/<condition>.json, provenance.json (and any
   other file run_one puts in the run directory outside train/).
-- A task runs `run_one` in a worker-local scratch store and returns those files as text;
+- A task runs `run_one` in a worker-local scratch store and returns those files' bytes;
   the driver writes them into the run store atomically.
 - train/ (checkpoints, learning curve) is the trainer's. When the run store path is visible on
   the worker (a shared filesystem, or a single machine), the scratch run's train/ is a symlink
@@ -21,6 +21,7 @@ the driver polls it and feeds the ProgressBoard.
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import platform
 import shutil
@@ -86,8 +87,12 @@ def _throttled(sink, run_id: str, every: float = 0.5):
 SHARED_CACHES = ("_demos", "_vae")  # store-level caches every run reads
 
 
-def _scratch_root(run_id: str) -> Path:
-    return Path(tempfile.gettempdir()) / "rrl-bench-ray" / run_id
+def _scratch_root(store_root: str, run_id: str) -> Path:
+    """A run's worker-local scratch store, one per (store, run): two suites on one node that share
+    a run id but write to different stores (two drivers, two test sessions) must not empty each
+    other's scratch; a retry, or a resumed driver on the same store, finds its own checkpoint."""
+    store = hashlib.sha256(str(store_root).encode()).hexdigest()[:12]
+    return Path(tempfile.gettempdir()) / "rrl-bench-ray" / store / run_id
 
 
 def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store_root: str, token: str,
@@ -114,7 +119,7 @@ def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store
     except (OSError, ValueError):
         shared = False
     out["shared"] = shared
-    scratch = _scratch_root(spec.run_id)
+    scratch = _scratch_root(store_root, spec.run_id)
     run_dir = RunStore(scratch).run_dir(spec)
     _reset_scratch(run_dir, keep_train=not shared)
     if shared:

@@ -204,6 +204,33 @@ def test_task_on_a_node_without_the_store_path_returns_everything(registered, tm
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
 
 
+def test_one_run_in_two_stores_on_one_node_keeps_two_scratches(registered, tmp_path):
+    """Two drivers (two stores, or two test sessions) running the same run id on one node: one
+    finishing must not empty the other's scratch (it once did, so a record went missing)."""
+    from rrl_bench import __version__
+    from rrl_bench.run.ray_executor import run_task
+
+    spec = RunSpec(TASK, "wait-for-release", 0, "smoke", "none", __version__)
+    stores = [RunStore(tmp_path / "a"), RunStore(tmp_path / "b")]
+    for store in stores:
+        _driver_side(store, spec, "tok")
+    outs = {}
+    first = threading.Thread(target=lambda: outs.setdefault("a", run_task(vars(spec), ["clean"], 2,
+                                                                           str(stores[0].root), "tok", {})))
+    first.start()
+    pid_file = stores[0].run_dir(spec) / "train" / "pid"
+    deadline = time.time() + 30
+    while not pid_file.exists() and time.time() < deadline:  # a is training in its scratch
+        time.sleep(0.05)
+    (stores[1].run_dir(spec) / "train" / "release").write_text("")
+    outs["b"] = run_task(vars(spec), ["clean"], 2, str(stores[1].root), "tok", {})
+    (stores[0].run_dir(spec) / "train" / "release").write_text("")
+    first.join(60)
+    for name in "ab":
+        assert outs[name]["error"] is None, outs[name]["error"]
+        assert "eval/clean.json" in outs[name]["files"]
+
+
 def test_version_mismatch_is_a_clear_error(registered, tmp_path):
     from rrl_bench.run.ray_executor import run_task
 
