@@ -8,10 +8,14 @@ def describe(what: str) -> list[dict]:
 
         return [t.describe() for t in TASKS.values()]
     if what == "methods":
-        from rrl_bench.core.methods import METHODS
+        from rrl_bench.core.methods import METHODS, find_method, package_methods
         from rrl_bench.run.trainers import unavailable_reason
 
-        return [{**m.describe(), "available": unavailable_reason(m) is None} for m in METHODS.values()]
+        rows = [{**m.describe(), "available": unavailable_reason(m) is None} for m in METHODS.values()]
+        for name, ep in sorted(package_methods().items()):  # installed packages' methods (entry points)
+            if name not in METHODS:
+                rows.append({**find_method(name).describe(), "available": True, "entry_point": ep.value})
+        return rows
     if what == "profiles":
         from rrl_bench.core.profiles import PROFILES
 

@@ -33,11 +33,11 @@ def condition_params(condition_id: str) -> dict:
 def reads_state(method_id: str) -> bool:
     """Whether a method's policy reads `state`, whose joint entries sensor conditions corrupt
     since 2026-12-20 (before, they reached proprio only)."""
-    from rrl_bench.core.methods import EXTERNAL_PREFIX, METHODS
+    from rrl_bench.core.methods import EXTERNAL_PREFIX, find_method
 
     if method_id.startswith(EXTERNAL_PREFIX):  # an external policy gets the whole observation
         return True
-    method = METHODS.get(method_id)
+    method = find_method(method_id)
     return method is not None and "state" in method.observations
 
 

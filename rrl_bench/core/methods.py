@@ -20,6 +20,7 @@ class MethodSpec:
     demos: bool = False
     demo_set: str = "default"  # which demos: the task's expert ("default") or a recorded set (demos DATASETS)
     options: tuple[tuple[str, object], ...] = field(default=())  # algorithm-specific switches
+    base: str | None = None  # a derived method's built-in base (suite [[method]] tables, packages)
 
     @property
     def needs_pixels(self) -> bool:
@@ -31,7 +32,14 @@ class MethodSpec:
     def describe(self) -> dict:
         return {"id": self.id, "description": self.description, "algorithm": self.algorithm,
                 "observations": list(self.observations), "encoder": self.encoder, "reward": self.reward,
-                "train_condition": self.train_condition, "demos": self.demos, "demo_set": self.demo_set}
+                "train_condition": self.train_condition, "demos": self.demos, "demo_set": self.demo_set,
+                **({"base": self.base} if self.base else {})}
+
+    def definition(self) -> dict:
+        """A derived method's definition table (what derive takes back), for results.json."""
+        base = METHODS[self.base]
+        return {"base": self.base, "encoder": self.encoder, "description": self.description,
+                "options": {k: v for k, v in self.options if (k, v) not in base.options}}
 
 
 EXTERNAL_PREFIX = "external:"  # the method id of a policy evaluated from module:factory (run/external.py)
@@ -85,7 +93,125 @@ METHODS: dict[str, MethodSpec] = {m.id: m for m in [
 ]}
 
 
+# -- methods defined outside this table ---------------------------------------------------------
+# A suite's [[method]] table or an installed package (entry-point group below) defines a method as
+# a built-in base with another encoder and the options the base's algorithm takes. The definition
+# is part of the run's identity (run.identity's method_record), so it never mixes with another.
+ENTRY_POINT_GROUP = "rrl_bench.methods"
+DEFINITION_KEYS = ("base", "encoder", "description", "options")
+
+
+def _positive_float(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+        raise ValueError(f"must be a positive number, got {value!r}")
+    return float(value)
+
+
+# option -> (the algorithms that take it, its parser); the options built-ins fix (variant, budget) are not open
+USER_OPTIONS = {
+    # floor on the policy's input scale (the demos' per-input std, which GaussianMLP divides by):
+    # a feature that never moves on the demos no longer gets a ~1e8 gain (docs/dapg.md)
+    "input_scale_floor": (("dapg", "bc"), _positive_float),
+}
+
+
+class MethodDefinitionError(ValueError):
+    """A method definition that cannot be used; the message is one line."""
+
+
+_DEFINED: dict[str, MethodSpec] = {}  # this process's suite-defined methods (workers get them passed)
+_FROM_PACKAGES: dict[str, MethodSpec] = {}  # entry-point methods, loaded on first use
+
+
+def derive(method_id: str, table: dict) -> MethodSpec:
+    """A method from a definition table {base, encoder?, description?, options?}."""
+    def fail(msg: str):
+        raise MethodDefinitionError(f"method {method_id!r}: {msg}")
+
+    if not isinstance(method_id, str) or not method_id.strip() or method_id.startswith(EXTERNAL_PREFIX):
+        fail("its id must be a non-empty string not starting with " + EXTERNAL_PREFIX)
+    unknown = [k for k in table if k not in DEFINITION_KEYS]
+    if unknown:
+        fail(f"unknown key {unknown[0]!r} (allowed: {', '.join(DEFINITION_KEYS)})")
+    if table.get("base") not in METHODS:
+        fail(f"unknown base {table.get('base')!r} (a built-in method: {', '.join(METHODS)})")
+    base = METHODS[table["base"]]
+    encoder = table.get("encoder", base.encoder)
+    if encoder != base.encoder and "features" not in base.observations:
+        fail(f"base {base.id!r} reads no encoder features ({', '.join(base.observations)}); it takes no encoder")
+    if encoder is not None and (not isinstance(encoder, str) or not encoder):
+        fail(f"encoder must be an encoder id, an entry-point name or module:function, got {encoder!r}")
+    options = table.get("options", {})
+    if not isinstance(options, dict):
+        fail(f"options must be a table, got {options!r}")
+    parsed = dict(base.options)
+    for key, value in options.items():
+        algorithms, parse = USER_OPTIONS.get(key, ((), None))
+        if base.algorithm not in algorithms:
+            allowed = [k for k, (algos, _) in USER_OPTIONS.items() if base.algorithm in algos]
+            fail(f"base {base.id!r} takes no option {key!r} (it takes: {', '.join(allowed) or 'none'})")
+        try:
+            parsed[key] = parse(value)
+        except ValueError as exc:
+            fail(f"option {key!r} {exc}")
+    description = table.get("description", base.id + (f" with encoder {encoder}" if encoder != base.encoder else "")
+                            + "".join(f", {k}={v}" for k, v in options.items()))
+    if not isinstance(description, str):
+        fail("description must be a string")
+    return MethodSpec(method_id, description, base.algorithm, base.observations, encoder, base.reward,
+                      base.train_condition, base.demos, base.demo_set, tuple(sorted(parsed.items())), base.id)
+
+
+def define(method: MethodSpec) -> MethodSpec:
+    """Make a derived method known to this process (a suite's, a worker's copy of it); the same
+    definition twice is a no-op, another one under the same id an error."""
+    clash = METHODS.get(method.id) or _DEFINED.get(method.id) or _FROM_PACKAGES.get(method.id)
+    if clash is not None and clash != method:
+        what = "a built-in method" if method.id in METHODS else "already defined differently"
+        raise MethodDefinitionError(f"method {method.id!r} is {what}; give the definition another id")
+    _DEFINED[method.id] = method
+    return method
+
+
+def package_methods() -> dict:
+    """Entry points of the rrl_bench.methods group (name -> EntryPoint), not loaded."""
+    import importlib.metadata
+
+    return {ep.name: ep for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def _from_package(method_id: str) -> MethodSpec | None:
+    if method_id in _FROM_PACKAGES:
+        return _FROM_PACKAGES[method_id]
+    ep = package_methods().get(method_id)
+    if ep is None:
+        return None
+    try:
+        table = ep.load()
+    except Exception as exc:
+        raise MethodDefinitionError(f"method {method_id!r} (entry point {ep.value}) does not load: {exc}") from None
+    if not isinstance(table, dict):
+        raise MethodDefinitionError(f"method {method_id!r} (entry point {ep.value}) is a {type(table).__name__}, "
+                                    "not a definition table {base, encoder, options}")
+    method = derive(method_id, table)
+    _FROM_PACKAGES[method_id] = method
+    return method
+
+
+def find_method(method_id: str) -> MethodSpec | None:
+    """A built-in, suite-defined or installed method, or None."""
+    return METHODS.get(method_id) or _DEFINED.get(method_id) or _from_package(method_id)
+
+
 def get_method(method_id: str) -> MethodSpec:
-    if method_id not in METHODS:
-        raise UnknownMethodError(f"unknown method {method_id!r}; available: {', '.join(METHODS)}")
-    return METHODS[method_id]
+    method = find_method(method_id)
+    if method is None:
+        known = [*METHODS, *_DEFINED, *(m for m in package_methods() if m not in METHODS)]
+        raise UnknownMethodError(f"unknown method {method_id!r}; available: {', '.join(known)} (or define one: "
+                                 "a suite's [[method]] table, docs/evaluate-your-own.md)")
+    return method
+
+
+def defined_methods() -> dict[str, MethodSpec]:
+    """This process's suite-defined methods (what a worker must be given)."""
+    return dict(_DEFINED)

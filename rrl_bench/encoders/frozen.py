@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import os
+from functools import lru_cache
 
 import numpy as np
 import torch
@@ -19,7 +20,7 @@ from rrl_bench.encoders import weights as W
 from rrl_bench.encoders.errors import EncoderError
 from rrl_bench.encoders.plugins import call_factory, plugin_spec
 from rrl_bench.encoders.preprocess import as_frame_batch, preprocess
-from rrl_bench.encoders.registry import DEFAULT_ENCODER, resolve
+from rrl_bench.encoders.registry import DEFAULT_ENCODER, ENCODERS, resolve
 from rrl_bench.encoders.spec import EncoderSpec
 
 PRECISIONS = {"fp32": None, "bf16": torch.bfloat16, "fp16": torch.float16}
@@ -100,6 +101,10 @@ def build_encoder(name: str = DEFAULT_ENCODER, weights: str | os.PathLike = "ima
         module, weights_id = _load_plugin(spec, module, weights, seed)
     module = _freeze(module)
     weights_id["sha256"] = W.state_sha256(module.state_dict())
+    expected = str(weights)[len(W.PLUGIN_PREFIX):] if W.weights_kind(weights) == "plugin" else None
+    if expected is not None and not weights_id["sha256"].startswith(expected):
+        raise EncoderError(f"encoder plug-in {name!r} now loads weights {weights_id['sha256'][:16]}, the run was "
+                           f"defined with {expected}: its factory changed (a new run needs the new weights)")
     module = module.to(dev, memory_format=torch.channels_last if channels_last else torch.preserve_format)
     return FrozenEncoder(spec, module, weights_id, dev, precision, input_size, max_batch, channels_last)
 
@@ -122,7 +127,7 @@ def _load_builtin(spec: EncoderSpec, weights, seed: int) -> tuple[torch.nn.Modul
 
 def _load_plugin(spec: EncoderSpec, module: torch.nn.Module, weights, seed: int) -> tuple[torch.nn.Module, dict]:
     kind = W.weights_kind(weights)
-    weights_id = {"encoder": spec.id, "weights": "plugin" if kind == "imagenet" else kind}
+    weights_id = {"encoder": spec.id, "weights": "plugin" if kind in ("imagenet", "plugin") else kind}
     if kind == "random":
         W.reset_seeded(module, spec.id, seed)
         weights_id["seed"] = int(seed)
@@ -185,3 +190,12 @@ def shared_encoder(name: str = DEFAULT_ENCODER, weights: str | os.PathLike = "im
     if key not in _SHARED:
         _SHARED[key] = build_encoder(name, weights, device, seed, precision, input_size)
     return _SHARED[key]
+
+
+@lru_cache(maxsize=None)
+def plugin_weights_label(name: str) -> str:
+    """`plugin:<sha256 prefix>` of a plug-in's own weights (built once per process; a built-in
+    encoder is not a plug-in: ValueError)."""
+    if name in ENCODERS:
+        raise ValueError(f"{name!r} is a built-in encoder, not a plug-in")
+    return W.PLUGIN_PREFIX + build_encoder(name, weights="imagenet").weights_id["sha256"][:16]

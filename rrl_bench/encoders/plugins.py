@@ -4,7 +4,9 @@ A factory takes no arguments and returns a module mapping a float batch (N, 3, S
 normalised like ImageNet, to features (N, D) (or (N, D, 1, 1)). The module may set
 `input_size` (default 224), `crop_fraction` (default 224/256), `mean` and `std` to
 change the preprocessing. Its weights are whatever the factory loads; `random`
-re-initialises it (seeded) and PATH loads a state dict into it.
+re-initialises it (seeded) and PATH loads a state dict into it. A run names the factory's own
+weights by their content, `plugin:<sha256 prefix>` (frozen.plugin_weights_label), so a factory
+that starts loading other weights makes another run, and an old run's policy refuses them.
 """
 from __future__ import annotations
 
@@ -53,6 +55,11 @@ def plugin_spec(name: str, factory, module: torch.nn.Module) -> EncoderSpec:
         flops, out = count_flops(module, torch.zeros(1, 3, input_size, input_size))
     except Exception as exc:
         raise PluginError(f"encoder plug-in {name!r} failed on a (1, 3, {input_size}, {input_size}) batch: {exc}") from None
+    shape = tuple(out.shape) if isinstance(out, torch.Tensor) else None
+    if shape is None or not (len(shape) == 2 or (len(shape) == 4 and shape[2:] == (1, 1))) or shape[0] != 1:
+        raise PluginError(f"encoder plug-in {name!r} maps a (1, 3, {input_size}, {input_size}) batch to "
+                          f"{shape if shape is not None else type(out).__name__}; it must give features (N, D) "
+                          "(or (N, D, 1, 1))")
     spec_kwargs = {k: getattr(module, k) for k in ("crop_fraction", "mean", "std") if hasattr(module, k)}
     return EncoderSpec(
         id=name, description=f"plug-in {name}", feature_dim=int(out[0].numel()), flops_per_image=flops,

@@ -27,8 +27,13 @@ from rrl_bench.encoders.spec import EncoderSpec
 KEYWORDS = ("imagenet", "random")
 
 
+PLUGIN_PREFIX = "plugin:"  # a plug-in's own weights, by content hash: "plugin:<sha256 prefix>"
+
+
 def weights_kind(weights: str | os.PathLike) -> str:
-    """"imagenet", "random" or "file"."""
+    """"imagenet", "random", "plugin" or "file"."""
+    if str(weights).startswith(PLUGIN_PREFIX):
+        return "plugin"
     return str(weights) if str(weights) in KEYWORDS else "file"
 
 

@@ -91,9 +91,9 @@ def group_key(run: dict) -> GroupKey:
 
 
 def _registry_encoder(method: str) -> str | None:
-    from rrl_bench.core.methods import METHODS
+    from rrl_bench.core.methods import find_method
 
-    spec = METHODS.get(method)
+    spec = find_method(method)
     return spec.encoder if spec else None
 
 

@@ -14,6 +14,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from rrl_bench.core.methods import MethodDefinitionError, define, derive
+
 RUN_KEYS = ("run_id", "task", "method", "seed", "profile", "encoder_weights", "conditions")
 SUITE_KEYS = ("suite", "suite_id", "profile", "conditions", "runs")
 
@@ -62,7 +64,18 @@ def load_results(path: Path | str) -> tuple[dict, Path]:
     p = results_path(path)
     data = read_json_file(p)
     check_results(data, p)
+    define_suite_methods(data, p)
     return data, p.parent.parent
+
+
+def define_suite_methods(data: dict, where) -> None:
+    """The methods a suite defined ([[method]] tables, recorded in its results.json), made known here."""
+    tables = data.get("defined_methods") or {}
+    try:
+        for mid, table in (tables.items() if isinstance(tables, dict) else ()):
+            define(derive(mid, table))
+    except MethodDefinitionError as exc:
+        raise ReportInputError(f"{where}: {exc}") from None
 
 
 def _is_summary_file(path: Path) -> bool:

@@ -26,12 +26,12 @@ def _slug(text: str) -> str:
 
 
 def _candidates(results: dict) -> list[dict]:
-    from rrl_bench.core.methods import METHODS
+    from rrl_bench.core.methods import find_method
     from rrl_bench.saliency.policy import DAPG_FAMILY
 
     best: dict[tuple[str, str], dict] = {}
     for r in results["runs"]:
-        m = METHODS.get(r["method"])
+        m = find_method(r["method"])
         if (m is None or m.algorithm not in DAPG_FAMILY or "features" not in m.observations or m.encoder == "vae"
                 or r.get("status") != "done"):
             continue

@@ -22,25 +22,38 @@ from tqdm import tqdm
 import rrl_bench
 from rrl_bench.util.procs import die_with_parent, worker_init
 from rrl_bench.core.context import sampler_from_env, threads_from_env
-from rrl_bench.core.methods import get_method
+from rrl_bench.core.methods import define, defined_methods, get_method
 from rrl_bench.util.progress import on_terminal
 from rrl_bench.run.runner import collect, run_one
 from rrl_bench.run.shared_inputs import prepare
 from rrl_bench.core.store import RunSpec, RunStore
 from rrl_bench.util.files import atomic_write_json, is_store_error
-from rrl_bench.run.suites import Suite
+from rrl_bench.run.suites import Suite, define_methods
+
+
+def run_weights(encoder: str | None, encoder_weights: str) -> str:
+    """The weights label a run's encoder gets from the suite's --encoder-weights value."""
+    from rrl_bench.encoders import ENCODERS
+    from rrl_bench.encoders.frozen import plugin_weights_label
+    from rrl_bench.encoders.weights import weights_for, weights_kind, weights_label
+
+    if encoder is None:
+        return "none"
+    weights = weights_for(encoder_weights, encoder)  # "resnet34=random": per-encoder choices
+    if encoder not in ENCODERS and weights_kind(weights) == "imagenet":
+        return plugin_weights_label(encoder)  # a plug-in's own weights, named by their content
+    # RRL(VAE) trains its own encoder: the option never reaches it, its label says so
+    return weights_label(encoder, weights)
 
 
 def expand(suite: Suite, encoder_weights: str) -> list[RunSpec]:
-    from rrl_bench.encoders.weights import weights_for, weights_label  # "resnet34=random": per-encoder choices
     from rrl_bench.run.identity import identity_hash, resolve
 
+    define_methods(suite)
     specs = []
     for task in suite.tasks:
         for method in suite.methods:
-            encoder = get_method(method).encoder
-            # RRL(VAE) trains its own encoder: the option never reaches it, its label says so
-            weights = weights_label(encoder, weights_for(encoder_weights, encoder)) if encoder else "none"
+            weights = run_weights(get_method(method).encoder, encoder_weights)
             for seed in suite.seeds:
                 identity = identity_hash(resolve(task, method, seed, suite.profile, weights))
                 specs.append(RunSpec(task, method, seed, suite.profile, weights, rrl_bench.__version__, identity))
@@ -91,7 +104,9 @@ def _queue_progress(q):
     return lambda label, phase, done, total: q.put((label, phase, done, total))
 
 
-def _pool_run(spec, conditions, episodes, root, q, threads, sampler):
+def _pool_run(spec, conditions, episodes, root, q, threads, sampler, methods=()):
+    for method in methods:  # the suite's [[method]] definitions: a spawned worker starts without them
+        define(method)
     try:  # workers share the cores (threads each), not oversubscribe them
         return run_one(spec, conditions, episodes, root, progress=_queue_progress(q), threads=threads, sampler=sampler)
     except KeyboardInterrupt:  # Ctrl-C, or the driver died: run_one marked the run interrupted
@@ -139,7 +154,9 @@ def run_local(todo: list[RunSpec], suite: Suite, store: RunStore, workers: int, 
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_init,
                                  initargs=(os.getpid(),)) as pool:
             threads = run_threads(workers)
-            futures = {pool.submit(_pool_run, spec, *args, q, threads, sampler_from_env()): spec for spec in todo}
+            methods = tuple(defined_methods().values())
+            futures = {pool.submit(_pool_run, spec, *args, q, threads, sampler_from_env(), methods): spec
+                       for spec in todo}
             try:
                 for fut in as_completed(futures):
                     spec = futures[fut]
@@ -224,6 +241,8 @@ def run_suite(suite: Suite, store_root: str = "runs", workers: int = 1, encoder_
         "wall_seconds": time.time() - t0, "runs_executed": len(todo),
         "failures": failures, "runs": [collect(store, s, conditions) for s in specs],
         **({"saliency": suite.saliency} if suite.saliency else {}),  # the report draws attention maps
+        # the suite's own methods, so a report in another process knows them (report.load defines them)
+        **({"defined_methods": {m.id: m.definition() for m in suite.defined}} if suite.defined else {}),
     }
     out = store.suite_dir(suite.suite_id) / "results.json"
     atomic_write_json(out, results)

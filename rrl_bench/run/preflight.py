@@ -7,11 +7,11 @@ from __future__ import annotations
 
 from rrl_bench.util.gl import check_render
 from rrl_bench.core.methods import get_method
-from rrl_bench.run.suites import Suite
+from rrl_bench.run.suites import Suite, define_methods
 
 
 def check(suite: Suite, encoder_weights: str, executor: str, offline: bool = False) -> None:
-    methods = [get_method(m) for m in suite.methods]
+    methods = [get_method(m) for m in define_methods(suite).methods]
     if any(m.needs_pixels for m in methods) or any(c != "clean" for c in suite.conditions):
         check_render()
     used = {m.encoder for m in methods if m.encoder}

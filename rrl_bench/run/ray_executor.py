@@ -34,6 +34,7 @@ from pathlib import Path, PurePosixPath
 
 import rrl_bench
 from rrl_bench.core.context import sampler_from_env
+from rrl_bench.core.methods import define, defined_methods
 from rrl_bench.run.runner import run_one
 from rrl_bench.run.shared_inputs import RadSourceInput, shared_inputs
 from rrl_bench.core.store import RunSpec, RunStore
@@ -97,13 +98,15 @@ def _scratch_root(store_root: str, run_id: str) -> Path:
 
 def run_task(spec_fields: dict, conditions: list[str], eval_episodes: int, store_root: str, token: str,
              done_files: dict[str, bytes], device: str = "cpu", threads: int = 1, sink=None,
-             sampler: str | None = None) -> dict:
+             sampler: str | None = None, methods: tuple = ()) -> dict:
     """The body of one Ray task (plain function: tests call it in-process).
 
     Writes nothing in the run store except under train/ (and only when the store is shared);
     returns the run directory's other files for the driver to write.
     """
     spec = RunSpec(**spec_fields)
+    for method in methods:  # the suite's [[method]] definitions: a worker process starts without them
+        define(method)
     if sink is not None:
         sink.started.remote(spec.run_id, platform.node(), os.getpid())
     out = {"files": {}, "status": {}, "error": None, "traceback": None, "node": platform.node(),
@@ -209,7 +212,8 @@ class _Driver:
                       for c in self.conditions if self.store.eval_path(spec, c).exists()}
         ref = remote.options(**options).remote(
             {k: getattr(spec, k) for k in spec.__dataclass_fields__}, self.conditions, self.suite.eval_episodes,
-            str(self.store.root.resolve()), token, done_files, device, threads, self.sink, sampler_from_env())
+            str(self.store.root.resolve()), token, done_files, device, threads, self.sink, sampler_from_env(),
+            tuple(defined_methods().values()))
         self.pending[ref] = spec
 
     def poll(self) -> None:

@@ -11,13 +11,22 @@
     sweep = {factor = "object-color", levels = [0, 0.25, 0.5, 1]}   # optional; or [[sweep]] tables
     saliency = true                        # optional; or [saliency] episodes = 2, steps = [0, 20]
 
+    [[method]]                             # optional: a method of your own, listed in `methods`
+    id = "RRL(TinyNet)"
+    base = "RRL(EfficientNet-Lite0)"       # a built-in method (`rrl-bench list methods`)
+    encoder = "my_encoders:tiny_net"       # registered id, entry-point name or module:function
+    options = {input_scale_floor = 0.01}   # only the options the base's algorithm takes
+
 A sweep adds one condition per level, `factor@level` (a strength in [0, 1], see
 rrl_bench.perturb.get_condition), after `conditions`; every level is evaluated on the same
 episode seeds and its draws share one random stream, so level k differs from level j only
 in strength. `saliency` asks the report for attention maps of the suite's RRL runs
 (rrl_bench.report.saliency, docs/saliency.md).
 
-Validation happens before any work and names the file, the field and what is allowed.
+A `[[method]]` definition is part of its runs' identity (the base's record, the encoder, the
+options and, for a plug-in, the content hash of its weights), so its runs never mix with the
+base's. Validation happens before any work and names the file, the field and what is allowed;
+a plug-in encoder is built once then, to check that it gives features (N, D).
 """
 from __future__ import annotations
 
@@ -25,7 +34,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from rrl_bench.core.methods import METHODS
+from rrl_bench.core.methods import METHODS, MethodDefinitionError, MethodSpec, define, derive, find_method
 from rrl_bench.demos.generate import DATASETS
 from rrl_bench.perturb import get_condition
 from rrl_bench.core.profiles import PROFILES
@@ -36,7 +45,7 @@ from rrl_bench.tasks.registry import TASKS
 SUITES_DIR = shipped_dir("suites")
 ENV_VAR = "RRL_BENCH_SUITES"  # more folders of suite files, searched before the shipped ones
 _REQUIRED = ("name", "profile", "tasks", "methods", "seeds", "conditions")
-_OPTIONAL = ("description", "eval_episodes", "sweep", "saliency")
+_OPTIONAL = ("description", "eval_episodes", "sweep", "saliency", "method")
 _SWEEP_KEYS = ("factor", "levels")
 
 
@@ -69,6 +78,7 @@ class Suite:
     path: str
     sweeps: tuple[Sweep, ...] = ()  # their levels are already in `conditions`
     saliency: dict | None = None  # attention maps in the report: {"episodes": n, "steps": [...]} (docs/saliency.md)
+    defined: tuple[MethodSpec, ...] = ()  # its [[method]] tables; define_methods makes them known
 
     @property
     def suite_id(self) -> str:
@@ -80,7 +90,16 @@ class Suite:
                 "conditions": list(self.conditions), "path": self.path,
                 **({"sweeps": [{"factor": w.factor, "levels": list(w.levels)} for w in self.sweeps]}
                    if self.sweeps else {}),
-                **({"saliency": self.saliency} if self.saliency else {})}
+                **({"saliency": self.saliency} if self.saliency else {}),
+                **({"defined_methods": {m.id: m.definition() for m in self.defined}} if self.defined else {})}
+
+
+def define_methods(suite: Suite) -> Suite:
+    """Make the suite's [[method]] definitions known to this process (expand does it; workers get
+    them from the executor)."""
+    for method in suite.defined:
+        define(method)
+    return suite
 
 
 def suite_path(name_or_path: str) -> Path:
@@ -136,16 +155,29 @@ def validate_suite(raw: dict, where: str, profile: str | None = None, check_avai
     if prof not in PROFILES:
         fail("profile", f"unknown profile {prof!r} (allowed: {', '.join(PROFILES)})")
     tasks = string_list("tasks", list(TASKS))
-    methods = string_list("methods", list(METHODS))
+    defined = parse_methods(raw["method"], fail, check_available) if "method" in raw else {}
+    methods = string_list("methods", None)
+    spec_of = {}
+    for m in methods:  # built-in, this file's [[method]] or an installed package's (entry point)
+        try:
+            spec_of[m] = defined.get(m) or find_method(m)
+        except MethodDefinitionError as exc:
+            fail("methods", str(exc))
+        if spec_of[m] is None:
+            fail("methods", f"unknown value {m!r} (allowed: {', '.join([*METHODS, *defined])}, an installed "
+                            "package's method, or a [[method]] table)")
+    unused = [d for d in defined if d not in methods]
+    if unused:
+        fail("method", f"{unused[0]!r} is defined but not in methods")
     if check_available:
         for m in methods:
-            reason = unavailable_reason(METHODS[m])
+            reason = unavailable_reason(spec_of[m])
             if reason:
                 fail("methods", reason)
     for m in methods:  # a method that names a recorded demo set needs it on every task
-        wanted = METHODS[m].demo_set
+        wanted = spec_of[m].demo_set
         lacking = [t for t in tasks if wanted not in ("default", "expert") and wanted not in DATASETS.get(t, {})]
-        if METHODS[m].demos and lacking:
+        if spec_of[m].demos and lacking:
             fail("methods", f"{m!r} learns from demo set {wanted!r}, which {', '.join(lacking)} does not have")
     conditions = string_list("conditions", None)
     for c in conditions:
@@ -168,7 +200,45 @@ def validate_suite(raw: dict, where: str, profile: str | None = None, check_avai
     conditions = tuple(dict.fromkeys((*conditions, *(c for w in sweeps for c in w.conditions))))
     saliency = parse_saliency(raw["saliency"], fail) if "saliency" in raw else None
     return Suite(raw["name"], description, prof, tasks, methods, tuple(seeds), conditions, episodes, where,
-                 sweeps, saliency)
+                 sweeps, saliency, tuple(defined.values()))
+
+
+def parse_methods(value, fail, check_encoders: bool = True) -> dict[str, MethodSpec]:
+    """`[[method]]` tables: {id, base, encoder?, description?, options?} each; `fail(field, msg)` raises.
+    check_encoders: build each plug-in encoder once (features (N, D), weights hashed)."""
+    tables = value if isinstance(value, list) else [value]
+    if not tables or not all(isinstance(t, dict) for t in tables):
+        fail("method", "expected [[method]] tables with id, base and optionally encoder, description, options")
+    out: dict[str, MethodSpec] = {}
+    for t in tables:
+        mid = t.get("id")
+        if mid in out or mid in METHODS:
+            fail("method", f"{mid!r} is {'defined twice' if mid in out else 'a built-in method'}; give it another id")
+        try:
+            method = derive(mid, {k: v for k, v in t.items() if k != "id"})
+        except MethodDefinitionError as exc:
+            fail("method", str(exc))
+        if check_encoders and method.encoder is not None:
+            reason = encoder_problem(method.encoder)
+            if reason:
+                fail("method", f"{mid!r}: {reason}")
+        out[mid] = method
+    return out
+
+
+def encoder_problem(name: str) -> str | None:
+    """Why an encoder cannot serve a method (unknown, does not import, output not (N, D)), or None."""
+    from rrl_bench.encoders import ENCODERS, EncoderError  # torch only when a suite defines a method
+
+    if name in ENCODERS:
+        return None
+    from rrl_bench.encoders.frozen import plugin_weights_label
+
+    try:
+        plugin_weights_label(name)
+    except EncoderError as exc:
+        return str(exc).splitlines()[0]
+    return None
 
 
 SALIENCY_DEFAULTS = {"episodes": 2, "steps": [0, 20]}

@@ -88,7 +88,7 @@ def test_suite_specs_carry_identity_and_label_the_vae_weights():
     from rrl_bench.run.executor import expand
 
     suite = SimpleNamespace(tasks=["adroit/door"], methods=["RRL(VAE)", "RRL", "DAPG(State)"], seeds=[0],
-                            profile="cpu")
+                            profile="cpu", defined=())
     specs = expand(suite, "imagenet")
     assert [s.encoder_weights for s in specs] == ["task-trained", "imagenet", "none"]
     assert all(len(s.identity) == 16 for s in specs)

@@ -8,8 +8,8 @@ from rrl_bench.algos.dapg.policy import GaussianMLP
 
 
 def behaviour_clone(policy: GaussianMLP, obs: np.ndarray, act: np.ndarray, epochs: int = 5, batch_size: int = 32,
-                    lr: float = 1e-3, seed: int = 0) -> dict:
-    policy.set_transforms(obs, act)
+                    lr: float = 1e-3, seed: int = 0, scale_floor: float = 0.0) -> dict:
+    policy.set_transforms(obs, act, scale_floor)
     x = torch.as_tensor(obs, dtype=torch.float32)
     y = torch.as_tensor(act, dtype=torch.float32)
     params = [p for n, p in policy.named_parameters() if n != "log_std"]

@@ -38,10 +38,11 @@ class GaussianMLP(nn.Module):
             self.register_buffer(name, torch.zeros(n) if "shift" in name else torch.ones(n))
         self.obs_dim, self.act_dim = obs_dim, act_dim
 
-    def set_transforms(self, obs: np.ndarray, act: np.ndarray) -> None:
-        """Input/output shift and scale from demonstration statistics."""
+    def set_transforms(self, obs: np.ndarray, act: np.ndarray, scale_floor: float = 0.0) -> None:
+        """Input/output shift and scale from demonstration statistics. scale_floor > 0 bounds the
+        input scale from below (the input_scale_floor option): 0 keeps mjrl's plain std."""
         self.in_shift.copy_(torch.as_tensor(obs.mean(0)))
-        self.in_scale.copy_(torch.as_tensor(obs.std(0)))
+        self.in_scale.copy_(torch.as_tensor(np.maximum(obs.std(0), scale_floor) if scale_floor > 0 else obs.std(0)))
         self.out_shift.copy_(torch.as_tensor(act.mean(0)))
         self.out_scale.copy_(torch.as_tensor(act.std(0)))
 

@@ -182,7 +182,8 @@ def train(ctx: RunContext) -> PolicyAgent:
     if (state := loop.resume()) is not None:
         _restore(state, policy, baseline, extra)
     elif demo_obs is not None:
-        extra["bc"] = behaviour_clone(policy, demo_obs, demo_act, cfg.bc_epochs, cfg.bc_batch, cfg.bc_lr, seed)
+        extra["bc"] = behaviour_clone(policy, demo_obs, demo_act, cfg.bc_epochs, cfg.bc_batch, cfg.bc_lr, seed,
+                                      scale_floor=ctx.method.option("input_scale_floor", 0.0))
         loop.checkpoint(0)
 
     # 2. natural policy gradient iterations: sample, update, end of iteration

@@ -90,3 +90,22 @@ def test_gae_matches_hand_computation():
     d_term = d[:2] + [r[2] - v[2]]
     np.testing.assert_allclose(gae(r, v, True, g, lam)[-1], d_term[-1])
     np.testing.assert_allclose(discount_cumsum(r, g), [1 + 0.81 * 2, 0.9 * 2, 2])
+
+
+def test_input_scale_floor_bounds_only_the_inputs_that_never_move():
+    """input_scale_floor: an input constant on the demos gets scale `floor`, not ~0 (a 1e8 gain);
+    the others keep mjrl's std, so the policy's output on the demos is unchanged for them."""
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(200, 4)).astype(np.float32)
+    obs[:, 2] = 0.5  # a feature that never moves on the demos
+    act = rng.normal(size=(200, 2)).astype(np.float32)
+    plain, floored = GaussianMLP(4, 2, (8,), seed=0), GaussianMLP(4, 2, (8,), seed=0)
+    plain.set_transforms(obs, act)
+    floored.set_transforms(obs, act, scale_floor=0.01)
+    assert float(plain.in_scale[2]) == 0.0 and float(floored.in_scale[2]) == pytest.approx(0.01)
+    moved = [0, 1, 3]
+    assert torch.equal(plain.in_scale[moved], floored.in_scale[moved])
+    probe = torch.as_tensor(obs[:1].copy())
+    probe[0, 2] += 1.0  # a distractor turns the feature on
+    gain = lambda p: float((p.mean(probe) - p.mean(torch.as_tensor(obs[:1]))).abs().max())  # noqa: E731
+    assert gain(floored) < gain(plain)
