@@ -1,7 +1,7 @@
 """An external policy for `rrl-bench evaluate --policy module:factory` (docs/evaluate-your-own.md).
 
     rrl-bench evaluate --policy examples.external_policy:door_expert --task adroit/door \
-        --conditions clean,object-color,sensor-noise --episodes 25 --out door.json
+        --conditions clean,object-color,sensor-noise --episodes 25 --store my-policies
 
 A factory returns an object with act(obs) -> action for one observation dict as
 `rrl_bench.make` returns it. Here the object wraps a policy checked in with the reference
@@ -9,6 +9,7 @@ results (door DAPG(State), seed 0), so its numbers can be compared with the buil
 evaluator's (`rrl-bench evaluate --policy <that file>`); your own factory would load your
 network instead.
 """
+import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,8 @@ class DoorExpert:
         from rrl_bench.run.policies import load_policy
 
         self.agent = load_policy(path)
+        # what the weights are: a new checkpoint behind the same code is then a new run (--store)
+        self.identity = hashlib.sha256(path.read_bytes()).hexdigest()
 
     def act(self, obs: dict) -> np.ndarray:
         return self.agent.act({k: v[None] for k, v in obs.items()})[0]

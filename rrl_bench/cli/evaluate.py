@@ -128,14 +128,16 @@ def _update_results(store, suite, specs, conditions: list[str], encoder_weights:
     return out
 
 
-def _evaluate_external(ref: str, task: str | None, profile: str | None, conds: list[str], episodes: int):
+def _evaluate_external(ref: str, task: str | None, profile: str | None, conds: list[str], episodes: int,
+                       store_dir: Path | None = None):
     """A user's policy on `task` at `profile` (default cpu: the reference runs' image size and
-    horizon), through the same evaluator and episode seeds as every run."""
-    from rrl_bench import __version__
+    horizon), through the same evaluator and episode seeds as every run; kept in `store_dir`
+    (with its results.json and report) when given, else in a scratch store."""
     from rrl_bench.core.profiles import PROFILES
-    from rrl_bench.core.store import RunSpec, RunStore
+    from rrl_bench.core.store import RunStore
     from rrl_bench.envs.factory import make
-    from rrl_bench.run.external import EXTERNAL_PREFIX, ExternalAgent, ExternalPolicyError
+    from rrl_bench.run.external import (ExternalAgent, ExternalPolicyError, begin_external, external_results,
+                                        external_spec)
     from rrl_bench.tasks import get_task
 
     if task is None:
@@ -149,11 +151,18 @@ def _evaluate_external(ref: str, task: str | None, profile: str | None, conds: l
     probe.close()
     try:
         agent = ExternalAgent(ref, shape)
-        spec = RunSpec(task, EXTERNAL_PREFIX + ref, 0, profile, "none", __version__)
+        spec, identity = external_spec(agent, task, profile)
         with tempfile.TemporaryDirectory(prefix="rrl-bench-evaluate-") as tmp:
-            store = RunStore(tmp)
+            store = RunStore(store_dir if store_dir is not None else tmp)
+            begin_external(store, spec, identity)
             rows = evaluate_run(store, spec, agent, conds, episodes)
             records = {c: json.loads(store.eval_path(spec, c).read_text()) for c in conds}
+            if store_dir is not None:
+                from rrl_bench.report import write_report
+
+                results = external_results(store, profile)
+                click.echo(f"results: {results}")
+                click.echo(f"report: {write_report(results.parent, None, gallery=False)}")
     except ExternalPolicyError as exc:
         raise InputError(str(exc)) from None
     return rows, records
@@ -161,14 +170,15 @@ def _evaluate_external(ref: str, task: str | None, profile: str | None, conds: l
 
 @click.command("evaluate")
 @click.option("--store", "store_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="run store directory (with --run or --suite)")
+              help="run store directory (with --run or --suite; with --policy module:factory: keep the records "
+                   "there and write its external-<profile>/results.json and report)")
 @click.option("--run", "run_id", default=None, help="a run id in the store (its directory under _store/)")
 @click.option("--suite", "suite_name", default=None, help="every run of this suite in the store")
 @click.option("--profile", default=None, help="the suite's profile, if it was run with --profile")
 @click.option("--policy", "policy_ref", default=None,
               help="a policy.safetensors file, or module:factory for a policy trained elsewhere (an object "
-                   "with act(obs) -> action; docs/evaluate-your-own.md); records go to a scratch store, --out "
-                   "keeps them")
+                   "with act(obs) -> action; docs/evaluate-your-own.md); records go to a scratch store unless "
+                   "--store, --out keeps them")
 @click.option("--task", default=None, help="with --policy: the task (default: the one it was trained on)")
 @click.option("--conditions", required=True, help="comma-separated condition ids: name, name@easy|medium|hard, "
                                                   "name@0.5, a+b")
@@ -207,7 +217,8 @@ def evaluate(store_dir, run_id, suite_name, profile, policy_ref, task, condition
     rows, records = [], {}
     try:
         if external is not None:
-            rows, records = _evaluate_external(external, task, profile, conds, episodes or DEFAULT_EPISODES)
+            rows, records = _evaluate_external(external, task, profile, conds, episodes or DEFAULT_EPISODES,
+                                               store_dir)
         elif policy_file is not None:
             agent, meta = _load(policy_file, device, threads)
             spec = spec_of(meta)

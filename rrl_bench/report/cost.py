@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
+from rrl_bench.core.methods import EXTERNAL_PREFIX
 from rrl_bench.report.aggregate import group_key
 from rrl_bench.report.load import read_curve
 
@@ -103,9 +104,9 @@ def _cameras(task: str) -> int:
 
 
 def _needs_pixels(method: str) -> bool:
-    from rrl_bench.core.methods import METHODS
+    from rrl_bench.core.methods import find_method
 
-    spec = METHODS.get(method)
+    spec = find_method(method)
     return bool(spec and spec.needs_pixels)
 
 
@@ -141,4 +142,6 @@ def run_cost(run: dict, store_root, suite_device: str) -> RunCost:
 def suite_costs(results: dict, store_root) -> list[RunCost]:
     dev = (results.get("provenance") or {}).get("device") or "unknown device"
     # a joined report (load.join) records each run's own source machine
-    return [run_cost(r, store_root, r.get("source_device") or dev) for r in results["runs"] if r.get("status") == "done"]
+    # an external policy trained elsewhere: the suite saw none of its training
+    return [run_cost(r, store_root, r.get("source_device") or dev) for r in results["runs"]
+            if r.get("status") == "done" and not str(r["method"]).startswith(EXTERNAL_PREFIX)]

@@ -4,7 +4,8 @@ Columns (LEADERBOARD_COLUMNS):
   suite         suite id (name-profile) for measured rows; the paper's grid (adroit, dmc) for source=paper
   task, method  rrl-bench ids (`rrl-bench list tasks|methods`); paper baselines keep the paper's names
   encoder       frozen encoder id, "conv" for encoders trained with the policy, "none" for state
-  weights       imagenet | random | a weights path | trained | rad-cartpole | none
+  weights       imagenet | random | a weights path | trained | rad-cartpole | none |
+                plugin:<sha256 prefix> (a plug-in encoder's own weights, by content)
   condition     evaluation condition id (`rrl-bench list distractors`)
   metric        success (percent of evaluation episodes) | return
   mean, ci_low, ci_high
@@ -18,7 +19,7 @@ Columns (LEADERBOARD_COLUMNS):
                 <learning hours at 4M> h@4M, <device>" (the build: RRL(VAE)'s VAE, shared by the task's runs)
   code_version  rrl-bench version and git commit, or "paper"
   date          date of the suite run (UTC), or the paper's year
-  source        rrl-bench | rrl-bench-unofficial (smoke profile or random weights) | paper
+  source        rrl-bench | rrl-bench-unofficial (smoke profile, random weights or an external policy) | paper
 
 Writes are atomic (temp file + rename) under an exclusive lock on `<file>.lock`, so
 concurrent `add`s never lose a row. Text cells that a spreadsheet would evaluate (leading
@@ -29,6 +30,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+from rrl_bench.core.methods import EXTERNAL_PREFIX
 from rrl_bench.util.files import atomic_write_text
 from rrl_bench.util.locks import locked
 
@@ -143,15 +145,16 @@ def csv_line(cells: list[str]) -> str:
 
 # -- rows from a report -----------------------------------------------------------------------
 def _official_row(score: dict) -> str | None:
-    """Why a score row is unofficial, or None."""
+    """Why a score row is unofficial (every reason), or None."""
     from rrl_bench.core.profiles import PROFILES
 
     p = PROFILES.get(score["profile"])
-    if p is None or not p.official:
-        return f"profile {score['profile']!r}"
+    reasons = [f"profile {score['profile']!r}"] if p is None or not p.official else []
     if score["weights"] == "random":
-        return "random encoder weights"
-    return None
+        reasons.append("random encoder weights")
+    if str(score["method"]).startswith(EXTERNAL_PREFIX):  # its weights are the user's, unseen by the suite
+        reasons.append("external policy")
+    return ", ".join(reasons) or None
 
 
 def rows_from_summary(summary: dict, allow_unofficial: bool = False) -> list[dict]:

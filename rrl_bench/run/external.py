@@ -7,18 +7,34 @@ lockstep env), `act_batch(obs) -> actions` (a dict of stacked observations, one 
 and `needs_pixels = False` (no frames rendered). Actions are checked: a wrong shape, a NaN or
 an exception inside the policy stops the evaluation with one line naming the episode seed and
 the step; nothing is written for that condition.
+
+Kept in a run store (`--store DIR`), an external policy is a run like the others: its records
+under _store/<run-id>/eval/, and DIR/external-<profile>/results.json over every external
+policy in the store, which `rrl-bench report` and `rrl-bench leaderboard add` read. Its run id
+hashes the reference, the factory module's source and the policy's optional `identity` string
+(say, its checkpoint's sha256): a policy whose code or declared weights change is a new run,
+and its old records stay. Rows are unofficial: the suite cannot see what weights it loads.
 """
 from __future__ import annotations
 
+import hashlib
 import importlib
+import json
 import os
 import sys
+import time
+from pathlib import Path
 
 import numpy as np
 
+import rrl_bench
 from rrl_bench.core.methods import EXTERNAL_PREFIX
+from rrl_bench.core.store import RunSpec, RunStore
+from rrl_bench.run.runner import collect
+from rrl_bench.util.files import atomic_write_json, read_json
 
-__all__ = ["EXTERNAL_PREFIX", "ExternalAgent", "ExternalPolicyError", "load_factory"]
+__all__ = ["EXTERNAL_PREFIX", "ExternalAgent", "ExternalPolicyError", "load_factory", "external_spec",
+           "external_results"]
 
 
 class ExternalPolicyError(RuntimeError):
@@ -106,3 +122,49 @@ class ExternalAgent:
         if not np.all(np.isfinite(action)):
             raise ExternalPolicyError(f"{self.ref}: non-finite action at {where}")
         return action
+
+
+# -- in a run store -------------------------------------------------------------------------
+def policy_identity(agent: ExternalAgent) -> dict:
+    """What names an external policy: its reference, its module's source by hash, its declared identity."""
+    module = sys.modules.get(agent.ref.partition(":")[0])
+    source = getattr(module, "__file__", None)
+    declared = getattr(agent._instances[0], "identity", None)
+    return {"ref": agent.ref, "module_file": source,
+            "module_sha256": hashlib.sha256(Path(source).read_bytes()).hexdigest() if source else None,
+            "declared_identity": None if declared is None else str(declared)}
+
+
+def external_spec(agent: ExternalAgent, task: str, profile: str) -> tuple[RunSpec, dict]:
+    identity = policy_identity(agent)
+    digest = hashlib.sha256(json.dumps({"task": task, "profile": profile, **{k: v for k, v in identity.items()
+                                                                           if k != "module_file"}},
+                                       sort_keys=True).encode()).hexdigest()[:16]
+    return RunSpec(task, EXTERNAL_PREFIX + agent.ref, 0, profile, "none", rrl_bench.__version__, digest), identity
+
+
+def begin_external(store: RunStore, spec: RunSpec, identity: dict) -> None:
+    store.begin(spec, {"external_policy": identity, "task": spec.task, "profile": spec.profile})
+    if not (store.run_dir(spec) / "provenance.json").exists():
+        atomic_write_json(store.run_dir(spec) / "provenance.json", {"external_policy": identity})
+    store.set_status(spec, "done", evaluated=time.time(), executor="evaluate --policy")
+
+
+def external_results(store: RunStore, profile: str) -> Path:
+    """<store>/external-<profile>/results.json over every external policy's run in the store,
+    each with every condition any of them was evaluated under."""
+    specs = []
+    for spec_path in sorted((store.root / "_store").glob("*/spec.json")):
+        fields = read_json(spec_path)
+        if str(fields.get("method", "")).startswith(EXTERNAL_PREFIX) and fields.get("profile") == profile:
+            specs.append(RunSpec(**{k: v for k, v in fields.items() if k in RunSpec.__dataclass_fields__}))
+    conditions = sorted({p.stem for s in specs for p in (store.run_dir(s) / "eval").glob("*.json")},
+                        key=lambda c: (c != "clean", c))
+    results = {"suite": "external", "suite_id": f"external-{profile}", "profile": profile,
+               "conditions": conditions, "encoder_weights": "none", "failures": {},
+               "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+               "provenance": {"code_version": rrl_bench.__version__},
+               "runs": [collect(store, s, conditions) for s in specs]}
+    out = store.suite_dir(f"external-{profile}") / "results.json"
+    atomic_write_json(out, results)
+    return out

@@ -1,5 +1,6 @@
 """`rrl-bench evaluate --policy module:factory`: a policy trained elsewhere, under the suite's seeds."""
 import json
+import sys
 import textwrap
 from pathlib import Path
 
@@ -51,6 +52,7 @@ BAD = textwrap.dedent('''
 def policies(tmp_path, monkeypatch):
     (tmp_path / "user_policies.py").write_text(BAD)
     monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "user_policies", raising=False)  # another test's copy
     return tmp_path
 
 
@@ -98,3 +100,39 @@ def test_a_stateful_policy_runs_and_bad_references_are_one_line(policies):
                           (["--policy", "user_policies:fine"], "needs --task")):
         res = _evaluate(*args, "--conditions", "clean", "--episodes", "1")
         assert res.exit_code == 2 and message in res.output and len(res.output.strip().splitlines()) == 1, res.output
+
+
+def test_an_external_policy_kept_in_a_store_gets_results_a_report_and_unofficial_rows(policies, tmp_path):
+    store = tmp_path / "store"
+    args = ["--policy", "user_policies:fine", "--task", "dmc/cartpole-swingup", "--profile", "smoke",
+            "--episodes", "2", "--store", str(store)]
+    first = _evaluate(*args, "--conditions", "clean")
+    assert first.exit_code == 0, first.output
+    results = store / "external-smoke" / "results.json"
+    [run] = json.loads(results.read_text())["runs"]
+    assert run["method"] == "external:user_policies:fine" and run["status"] == "done"
+    assert set(run["conditions"]) == {"clean"}
+    [clean] = store.glob("_store/*/eval/clean.json")
+    before = clean.stat().st_mtime_ns
+    more = _evaluate(*args, "--conditions", "clean,sensor-noise")
+    assert more.exit_code == 0 and "clean: " in more.output and "(stored" in more.output, more.output
+    assert clean.stat().st_mtime_ns == before, "a stored condition is kept, not evaluated again"
+    assert set(json.loads(results.read_text())["runs"][0]["conditions"]) == {"clean", "sensor-noise"}
+    summary = store / "external-smoke" / "report" / "results.json"
+    assert (summary.parent / "report.md").exists()
+
+    board = tmp_path / "leaderboard.csv"
+    refused = CliRunner().invoke(main, ["leaderboard", "add", str(summary), "--file", str(board)])
+    assert refused.exit_code != 0 and "external policy" in refused.output and not board.exists()
+    added = CliRunner().invoke(main, ["leaderboard", "add", str(summary), "--file", str(board), "--allow-unofficial"])
+    assert added.exit_code == 0, added.output
+    rows = board.read_text().splitlines()[1:]
+    assert len(rows) == 2 and all(r.endswith(",rrl-bench-unofficial") and ",external:user_policies:fine," in r
+                                  for r in rows)
+
+    # the policy's code changes: another run, and the old one's records stay
+    (policies / "user_policies.py").write_text(BAD + "\n# retrained\n")
+    again = _evaluate(*args, "--conditions", "clean")
+    assert again.exit_code == 0 and "(evaluated" in again.output, again.output
+    assert len(list(store.glob("_store/*/spec.json"))) == 2 and clean.stat().st_mtime_ns == before
+    assert len(json.loads(results.read_text())["runs"]) == 2
