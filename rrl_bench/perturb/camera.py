@@ -1,4 +1,5 @@
-"""camera-pose: move and turn the policy's cameras (TaskSpec.cameras) around their nominal pose.
+"""camera-pose: move and turn the policy's cameras (TaskSpec.cameras) around their nominal pose;
+camera-fov: widen or narrow their vertical field of view.
 
 Per episode and camera: a position offset of length U(shift) in a uniformly random
 direction, and a rotation by U(angle) degrees about a uniformly random axis through the
@@ -14,6 +15,9 @@ Which fields depends on the camera's mode (what mj_kinematics / mj_camlight read
   track          cam_pos0, cam_mat0 (world frame offset from the body, world orientation)
   trackcom       cam_poscom0, cam_mat0 (DMC cheetah and walker's `side`)
   target modes   position only: MuJoCo re-aims these cameras at their target every step.
+camera-fov adds U(degrees) to each camera's cam_fovy (kept within 5-170 degrees), another
+runtime field the renderer reads; RL-ViGen's Adroit setting varies it by +-5 (easy) and
++-10 (hard) degrees.
 """
 from __future__ import annotations
 
@@ -102,6 +106,35 @@ class CameraPose:
                 m.cam_mat0[cam.id] = (m.cam_mat0[cam.id].reshape(3, 3) @ r.reshape(3, 3)).ravel()
             out.append({"camera": cam.name, "offset": offset.tolist(), "axis": axis.tolist(),
                         "degrees": float(degrees) if cam.rot_field else 0.0})
+        return {"cameras": out}
+
+    def on_proprio(self, x, rng):
+        return x
+
+
+@dataclass(frozen=True)
+class CameraFovParams(Params):
+    KIND = "camera_fov"
+    FIELDS = {"degrees": Interval((-7.5, 7.5), lo=-60.0, hi=60.0, doc="change of the vertical field of view, degrees")}
+    NEUTRAL = {"degrees": (0.0, 0.0)}
+    degrees: tuple = FIELDS["degrees"].default
+
+
+class CameraFov:
+    visual = True
+    LIMITS = (5.0, 170.0)  # degrees: a usable perspective camera
+
+    def __init__(self, params: CameraFovParams, scene):
+        self.p, self.scene = params, scene
+        self.ids = [scene.model.camera(name).id for name in scene.task.cameras]
+
+    def apply(self, rng: np.random.Generator) -> dict:
+        m = self.scene.model
+        out = []
+        for c, name in zip(self.ids, self.scene.task.cameras):
+            change = rng.uniform(*self.p.degrees)  # one draw per camera whatever the range (sweeps share it)
+            m.cam_fovy[c] = float(np.clip(m.cam_fovy[c] + change, *self.LIMITS))
+            out.append({"camera": name, "change": float(change), "fovy": float(m.cam_fovy[c])})
         return {"cameras": out}
 
     def on_proprio(self, x, rng):

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rrl_bench.perturb.camera import CameraPose, CameraPoseParams
+from rrl_bench.perturb.camera import CameraFov, CameraFovParams, CameraPose, CameraPoseParams
 from rrl_bench.perturb.colors import ObjectColor, ObjectColorParams
 from rrl_bench.perturb.lights import (LightColor, LightColorParams, LightDirection, LightDirectionParams,
                                       LightIntensity, LightIntensityParams, LightPosition, LightPositionParams)
@@ -29,6 +29,7 @@ KINDS: dict[str, Kind] = {k.name: k for k in [
     Kind("object_color", ObjectColorParams, ObjectColor, True),
     Kind("random_object", RandomObjectParams, RandomObject, True),
     Kind("camera_pose", CameraPoseParams, CameraPose, True),
+    Kind("camera_fov", CameraFovParams, CameraFov, True),
     Kind("texture", TextureParams, Texture, True),
     Kind("sensor_noise", SensorNoiseParams, SensorNoise, False),
     Kind("sensor_dropout", SensorDropoutParams, SensorDropout, False),

@@ -70,7 +70,7 @@ class Scene:
         self._mat_rgba0 = m.mat_rgba.copy()
         self._mat_texid0 = self.model.mat_texid.copy()  # object-color unbinds textures it recolours
         self._geom_matid0 = m.geom_matid.copy()  # texture swaps materials
-        self._cam0 = {f: getattr(m, f).copy() for f in _CAM_FIELDS}  # camera-pose moves cameras
+        self._cam0 = {f: getattr(m, f).copy() for f in _CAM_FIELDS}  # camera-pose moves cameras, camera-fov zooms them
         self._geometry = None
 
     def posed_copy(self) -> mujoco.MjData:
@@ -120,7 +120,7 @@ class Scene:
         return self._geometry
 
 
-_CAM_FIELDS = ("cam_pos", "cam_quat", "cam_pos0", "cam_poscom0", "cam_mat0")
+_CAM_FIELDS = ("cam_pos", "cam_quat", "cam_pos0", "cam_poscom0", "cam_mat0", "cam_fovy")
 _SLOT_FIELDS = ("geom_type", "geom_size", "geom_pos", "geom_quat", "geom_rgba", "geom_group",
                 "geom_rbound", "geom_aabb", "geom_sameframe")
 

@@ -9,7 +9,8 @@ from rrl_bench.perturb import CONDITIONS, PresetError, UnknownConditionError, ge
 from rrl_bench.perturb.presets import BUILTIN_DIR, ENV_VAR, SEVERITIES, resolve
 
 REQUIRED = ("clean", "light-position", "light-direction", "object-color", "random-object", "all-visual",
-            "sensor-noise", "sensor-dropout", "camera-pose", "texture", "light-intensity", "light-color")
+            "sensor-noise", "sensor-dropout", "camera-pose", "texture", "light-intensity", "light-color",
+            "camera-fov")
 
 GOOD = """
 description = "a test preset"
