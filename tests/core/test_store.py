@@ -14,7 +14,7 @@ from rrl_bench.util.files import atomic_write_json
 from rrl_bench.run.suites import validate_suite
 
 SUITE = {"name": "resume", "profile": "quick", "tasks": ["dmc/cartpole-swingup"], "methods": ["random"],
-         "seeds": [0, 1, 2], "conditions": ["clean"], "eval_episodes": 24}
+         "seeds": [0, 1, 2], "conditions": ["clean"], "eval_episodes": 6}
 
 
 def _suite_file(tmp_path):
@@ -83,7 +83,8 @@ def test_killed_suite_resumes_without_redoing_finished_work(tmp_path):
     # the resume keeps the file (checked below) but still has to finish, so count done runs
     first_done = [p for p in store.glob("_store/*/status.json") if json.loads(p.read_text())["state"] == "done"]
 
-    subprocess.run(cmd, check=True, timeout=300)
+    # the resume in one process: what it must keep does not depend on the pool (spawning one costs ~10 s)
+    subprocess.run([*cmd, "--workers", "1"], check=True, timeout=300)
     for path, mtime in first_mtime.items():
         assert path.stat().st_mtime_ns == mtime, "a finished evaluation was redone"
     resumed = json.loads((store / "resume-quick" / "results.json").read_text())

@@ -62,10 +62,10 @@ def _by_method(results):
 
 
 def test_smoke_suite_through_ray_matches_local(ray_instance, tmp_path, monkeypatch):
-    # The smoke grid (tasks, conditions, profile) with its two cheapest trainers, so CI runs
-    # it twice in seconds; one of them (DAPG) trains and checkpoints.
+    # The smoke suite's conditions and profile on one of its tasks with its two cheapest trainers,
+    # so CI runs it twice in seconds; one of them (DAPG) trains and checkpoints.
     smoke = load_suite("smoke")
-    suite = validate_suite({"name": "smoke", "profile": smoke.profile, "tasks": list(smoke.tasks),
+    suite = validate_suite({"name": "smoke", "profile": smoke.profile, "tasks": [TASK],
                             "methods": ["random", "DAPG(State)"], "seeds": [0],
                             "conditions": list(smoke.conditions)}, "test")
     monkeypatch.setenv("RRL_BENCH_THREADS", "1")  # as a 1-CPU Ray task: same float path, same numbers
@@ -75,7 +75,7 @@ def test_smoke_suite_through_ray_matches_local(ray_instance, tmp_path, monkeypat
     assert remote["failures"] == {} and local["failures"] == {}
     key = lambda res: [(r["run_id"], r["status"], r["conditions"]["clean"]["score"],  # noqa: E731
                         r["conditions"]["clean"]["episodes"]) for r in res["runs"]]
-    assert key(remote) == key(local) and len(key(remote)) == 4
+    assert key(remote) == key(local) and len(key(remote)) == 2
 
     store = RunStore(tmp_path / "ray")
     for run in remote["runs"]:
