@@ -54,7 +54,7 @@ class _Cam:
     scale: float  # camera-to-surface distance / REFERENCE_DISTANCE
 
 
-def _cams(scene) -> list[_Cam]:
+def policy_cameras(scene) -> list[_Cam]:
     m = scene.model
     data = scene.posed_copy()
     out = []
@@ -73,17 +73,30 @@ def _cams(scene) -> list[_Cam]:
     return out
 
 
+def turn_camera(m: mujoco.MjModel, cam: _Cam, axis: np.ndarray, degrees: float) -> None:
+    """Turn a camera by `degrees` about `axis`, in camera-local axes, in whichever field its mode reads."""
+    turn = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(turn, axis, np.deg2rad(degrees))
+    if cam.rot_field == "cam_quat":  # body-frame quaternion
+        q = np.zeros(4)
+        mujoco.mju_mulQuat(q, m.cam_quat[cam.id], turn)
+        m.cam_quat[cam.id] = q / np.linalg.norm(q)
+    elif cam.rot_field == "cam_mat0":
+        r = np.zeros(9)
+        mujoco.mju_quat2Mat(r, turn)
+        m.cam_mat0[cam.id] = (m.cam_mat0[cam.id].reshape(3, 3) @ r.reshape(3, 3)).ravel()
+
+
 def _unit(rng: np.random.Generator) -> np.ndarray:
     v = rng.normal(size=3)
     return v / (np.linalg.norm(v) or 1.0)
 
 
 class CameraPose:
-    visual = True
 
     def __init__(self, params: CameraPoseParams, scene):
         self.p, self.scene = params, scene
-        self.cams = _cams(scene)
+        self.cams = policy_cameras(scene)
 
     def apply(self, rng: np.random.Generator) -> dict:
         m = self.scene.model
@@ -94,16 +107,7 @@ class CameraPose:
             axis, degrees = _unit(rng), rng.uniform(*self.p.angle)
             offset = direction * length * cam.scale
             getattr(m, cam.pos_field)[cam.id] += offset
-            turn = np.zeros(4)
-            mujoco.mju_axisAngle2Quat(turn, axis, np.deg2rad(degrees))
-            if cam.rot_field == "cam_quat":  # body-frame quaternion; the turn is about camera-local axes
-                q = np.zeros(4)
-                mujoco.mju_mulQuat(q, m.cam_quat[cam.id], turn)
-                m.cam_quat[cam.id] = q / np.linalg.norm(q)
-            elif cam.rot_field == "cam_mat0":
-                r = np.zeros(9)
-                mujoco.mju_quat2Mat(r, turn)
-                m.cam_mat0[cam.id] = (m.cam_mat0[cam.id].reshape(3, 3) @ r.reshape(3, 3)).ravel()
+            turn_camera(m, cam, axis, degrees)
             out.append({"camera": cam.name, "offset": offset.tolist(), "axis": axis.tolist(),
                         "degrees": float(degrees) if cam.rot_field else 0.0})
         return {"cameras": out}
@@ -121,7 +125,6 @@ class CameraFovParams(Params):
 
 
 class CameraFov:
-    visual = True
     LIMITS = (5.0, 170.0)  # degrees: a usable perspective camera
 
     def __init__(self, params: CameraFovParams, scene):

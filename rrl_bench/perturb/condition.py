@@ -42,11 +42,26 @@ class Condition:
 
     @property
     def visual(self) -> bool:
-        return any(KINDS[k].visual for k, _ in self.components)
+        return any(KINDS[k].family == "visual" for k, _ in self.components)
 
     @property
     def sensor(self) -> bool:
-        return any(not KINDS[k].visual for k, _ in self.components)
+        return any(KINDS[k].family == "sensor" for k, _ in self.components)
+
+    @property
+    def dynamics(self) -> bool:
+        """It changes the physics by design (object mass, friction, joint damping): not a distractor."""
+        return any(KINDS[k].family == "dynamics" for k, _ in self.components)
+
+    @property
+    def moving(self) -> bool:
+        return any(KINDS[k].moving for k, _ in self.components)
+
+    @property
+    def family(self) -> str:
+        """"visual", "sensor", "dynamics", "mixed" (kinds of several families) or "clean"."""
+        families = {KINDS[k].family for k, _ in self.components}
+        return families.pop() if len(families) == 1 else ("mixed" if families else "clean")
 
     # Condition and ActiveCondition satisfy rrl_bench.tasks.condition's TaskCondition and
     # BoundCondition protocols (what TaskEnv calls), structurally: tasks never imports this.
@@ -65,6 +80,9 @@ class Condition:
             "severities": list(SEVERITIES),
             "visual": self.visual,
             "sensor": self.sensor,
+            "dynamics": self.dynamics,
+            "moving": self.moving,
+            "family": self.family,
             "params": {k: p.as_dict() for k, p in self.components},
         }
         if len(self.parts) == 1 and self.parts[0][1] == DEFAULT_SEVERITY:  # a preset: its ranges per severity
@@ -73,6 +91,9 @@ class Condition:
             out["ranges"] = {sev: {k: p.as_dict() for k, p in comps} for sev, comps in levels.items()}
             out["strength"] = all(p.NEUTRAL for _, p in levels["hard"])
             out["details"] = [f"{sev}: " + "; ".join(_show(k, p) for k, p in comps) for sev, comps in levels.items()]
+            if self.dynamics or self.moving:
+                out["details"].insert(0, "family: dynamics (changes the physics by design)" if self.dynamics
+                                      else "family: visual, moving (changes every control step)")
             out["details"].append("strength @0..1: every bound moved from the neutral value (0) to the hard one (1)" if out["strength"]
                                   else "no continuous strength (severities only)")
         return out
@@ -94,6 +115,7 @@ class ActiveCondition:
     on_reset(rng): restores the clean scene, then each kind draws from its own child of
     `rng` (so adding draws to one kind never shifts another's) and sets runtime model
     fields; returns the sampled parameters, {kind: {...}} (JSON-ready).
+    on_step(t): the moving kinds, every control step.
     on_proprio(x, rng): the sensor kinds, in order; visual kinds leave proprio alone.
     """
 
@@ -101,7 +123,8 @@ class ActiveCondition:
         self.condition = condition
         self.scene = Scene(sim, task) if condition.components else None
         self.components = [(kind, KINDS[kind].impl(params, self.scene)) for kind, params in condition.components]
-        self._sensors = [c for _, c in self.components if not c.visual]
+        self._sensors = [c for kind, c in self.components if KINDS[kind].family == "sensor"]
+        self._moving = [c for kind, c in self.components if KINDS[kind].moving]
 
     def on_reset(self, rng: np.random.Generator) -> dict:
         if self.scene is None:
@@ -109,6 +132,15 @@ class ActiveCondition:
         self.scene.restore()
         streams = rng.spawn(len(self.components))
         return {kind: comp.apply(r) for (kind, comp), r in zip(self.components, streams)}
+
+    def on_step(self, t: int) -> None:
+        """The moving kinds at control step t (after the physics stepped, before the frame is
+        rendered); the light and camera frames are recomputed from the moved fields."""
+        if not self._moving:
+            return
+        for comp in self._moving:
+            comp.on_step(t)
+        mujoco.mj_camlight(self.scene.model, self.scene.data)
 
     def on_proprio(self, proprio: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         for comp in self._sensors:

@@ -7,10 +7,16 @@ from rrl_bench.perturb.camera import CameraFov, CameraFovParams, CameraPose, Cam
 from rrl_bench.perturb.colors import ObjectColor, ObjectColorParams
 from rrl_bench.perturb.lights import (LightColor, LightColorParams, LightDirection, LightDirectionParams,
                                       LightIntensity, LightIntensityParams, LightPosition, LightPositionParams)
+from rrl_bench.perturb.dynamics import (JointDamping, JointDampingParams, ObjectFriction, ObjectFrictionParams,
+                                        ObjectMass, ObjectMassParams)
+from rrl_bench.perturb.moving import CameraJitter, CameraJitterParams, MovingLight, MovingLightParams
 from rrl_bench.perturb.objects import RandomObject, RandomObjectParams
 from rrl_bench.perturb.params import Params
 from rrl_bench.perturb.sensors import SensorDropout, SensorDropoutParams, SensorNoise, SensorNoiseParams
 from rrl_bench.perturb.textures import Texture, TextureParams
+
+
+FAMILIES = ("visual", "sensor", "dynamics")  # what a kind changes: pixels only, readings only, the physics
 
 
 @dataclass(frozen=True)
@@ -18,19 +24,29 @@ class Kind:
     name: str
     params: type[Params]
     impl: type
-    visual: bool
+    family: str  # one of FAMILIES
+    moving: bool = False  # changes every step (impl.on_step), not only at reset
+
+    @property
+    def visual(self) -> bool:
+        return self.family == "visual"
 
 
 KINDS: dict[str, Kind] = {k.name: k for k in [
-    Kind("light_position", LightPositionParams, LightPosition, True),
-    Kind("light_direction", LightDirectionParams, LightDirection, True),
-    Kind("light_intensity", LightIntensityParams, LightIntensity, True),
-    Kind("light_color", LightColorParams, LightColor, True),
-    Kind("object_color", ObjectColorParams, ObjectColor, True),
-    Kind("random_object", RandomObjectParams, RandomObject, True),
-    Kind("camera_pose", CameraPoseParams, CameraPose, True),
-    Kind("camera_fov", CameraFovParams, CameraFov, True),
-    Kind("texture", TextureParams, Texture, True),
-    Kind("sensor_noise", SensorNoiseParams, SensorNoise, False),
-    Kind("sensor_dropout", SensorDropoutParams, SensorDropout, False),
+    Kind("light_position", LightPositionParams, LightPosition, "visual"),
+    Kind("light_direction", LightDirectionParams, LightDirection, "visual"),
+    Kind("light_intensity", LightIntensityParams, LightIntensity, "visual"),
+    Kind("light_color", LightColorParams, LightColor, "visual"),
+    Kind("object_color", ObjectColorParams, ObjectColor, "visual"),
+    Kind("random_object", RandomObjectParams, RandomObject, "visual"),
+    Kind("camera_pose", CameraPoseParams, CameraPose, "visual"),
+    Kind("camera_fov", CameraFovParams, CameraFov, "visual"),
+    Kind("texture", TextureParams, Texture, "visual"),
+    Kind("moving_light", MovingLightParams, MovingLight, "visual", moving=True),
+    Kind("camera_jitter", CameraJitterParams, CameraJitter, "visual", moving=True),
+    Kind("sensor_noise", SensorNoiseParams, SensorNoise, "sensor"),
+    Kind("sensor_dropout", SensorDropoutParams, SensorDropout, "sensor"),
+    Kind("object_mass", ObjectMassParams, ObjectMass, "dynamics"),
+    Kind("object_friction", ObjectFrictionParams, ObjectFriction, "dynamics"),
+    Kind("joint_damping", JointDampingParams, JointDamping, "dynamics"),
 ]}

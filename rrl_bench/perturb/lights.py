@@ -142,7 +142,6 @@ def sharpen_shadows(model: mujoco.MjModel) -> None:
 
 
 class LightPosition:
-    visual = True
 
     def __init__(self, params: LightPositionParams, scene):
         self.p, self.scene = params, scene
@@ -170,7 +169,6 @@ class LightPosition:
 
 
 class LightDirection:
-    visual = True
 
     def __init__(self, params: LightDirectionParams, scene):
         self.p, self.scene = params, scene
@@ -195,7 +193,6 @@ class _LightColour:
     """Scale every scene light's diffuse and specular colour from the compiled values
     (OpenGL does not clamp a light's colour, so a factor above 1 brightens even a white light):
     factor(rng, n_lights) gives (n_lights, 1 or 3)."""
-    visual = True
     FIELDS = ("light_diffuse", "light_specular")
 
     def __init__(self, params, scene):

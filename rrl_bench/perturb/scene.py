@@ -10,9 +10,9 @@ One visible side effect: DMC observations that list every body (walker `orientat
 cartpole's pole angles) gain the rig body's constant entries (2 per task).
 The rig adds no lights: the light conditions move the scene's own lights (lights.py).
 
-Scene: the runtime fields a visual condition may touch (lights, colour slots: geom,
-material and site rgba, geom materials, camera poses, rig geoms), with their compiled values, so every episode
-starts from the clean scene.
+Scene: the runtime fields a condition may touch (lights, colour slots: geom, material and site
+rgba, geom materials, camera poses, rig geoms; for the dynamics family masses, frictions and
+dampings), with their compiled values, so every episode starts from the clean scene.
 """
 from __future__ import annotations
 
@@ -71,6 +71,9 @@ class Scene:
         self._mat_texid0 = self.model.mat_texid.copy()  # object-color unbinds textures it recolours
         self._geom_matid0 = m.geom_matid.copy()  # texture swaps materials
         self._cam0 = {f: getattr(m, f).copy() for f in _CAM_FIELDS}  # camera-pose moves cameras, camera-fov zooms them
+        self._dyn0 = {f: getattr(m, f).copy() for f in _DYNAMICS_FIELDS}  # the dynamics factors (dynamics.py)
+        self._dynamics_dirty = False
+        self._scratch: mujoco.MjData | None = None
         self._geometry = None
 
     def posed_copy(self) -> mujoco.MjData:
@@ -93,8 +96,29 @@ class Scene:
         self._color_mats = np.union1d(self._color_mats, np.asarray(mats, int)).astype(int)
         self._color_sites = np.union1d(self._color_sites, np.asarray(sites, int)).astype(int)
 
+    def dynamics_changed(self) -> None:
+        """A dynamics kind scaled masses, frictions or dampings: recompute the model's derived
+        constants (mj_setConst: subtree masses, inverse weights), keeping the cameras, lights
+        and scene statistics as they were (mj_setConst re-derives camera and light offsets and
+        model.stat, whose extent sets the renderer's clip planes: DMC walker's frames changed)."""
+        m = self.model
+        keep = {f: getattr(m, f).copy() for f in (*_CAM_FIELDS, *self._light0)}
+        stat = (m.stat.center.copy(), float(m.stat.extent), float(m.stat.meansize))
+        if self._scratch is None:  # mj_setConst works in the data it is given: never the live one
+            self._scratch = mujoco.MjData(m)
+        mujoco.mj_setConst(m, self._scratch)
+        for f, v in keep.items():
+            getattr(m, f)[:] = v
+        m.stat.center[:], m.stat.extent, m.stat.meansize = stat
+        self._dynamics_dirty = True
+
     def restore(self) -> None:
         m = self.model
+        if self._dynamics_dirty:  # only after a dynamics kind: clean never calls mj_setConst
+            for f, v in self._dyn0.items():
+                getattr(m, f)[:] = v
+            self.dynamics_changed()
+            self._dynamics_dirty = False
         for f, v in self._light0.items():
             getattr(m, f)[:] = v
         for f, v in self._slot0.items():
@@ -121,6 +145,7 @@ class Scene:
 
 
 _CAM_FIELDS = ("cam_pos", "cam_quat", "cam_pos0", "cam_poscom0", "cam_mat0", "cam_fovy")
+_DYNAMICS_FIELDS = ("body_mass", "body_inertia", "geom_friction", "dof_damping")
 _SLOT_FIELDS = ("geom_type", "geom_size", "geom_pos", "geom_quat", "geom_rgba", "geom_group",
                 "geom_rbound", "geom_aabb", "geom_sameframe")
 

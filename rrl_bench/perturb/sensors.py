@@ -75,7 +75,6 @@ class SensorDropoutParams(Params):
 
 
 class SensorNoise:
-    visual = False
 
     def __init__(self, params: SensorNoiseParams, scene):
         self.p = params
@@ -90,7 +89,6 @@ class SensorNoise:
 
 
 class SensorDropout:
-    visual = False
 
     def __init__(self, params: SensorDropoutParams, scene):
         self.p = params

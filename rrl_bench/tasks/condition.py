@@ -24,6 +24,9 @@ class BoundCondition(Protocol):
         """Set this episode's runtime model fields from `rng`; return the sampled
         parameters (JSON-ready), reported as info["condition_params"]."""
 
+    def on_step(self, t: int) -> None:
+        """Control step t was taken (moving distractors update runtime fields here; render-only)."""
+
     def on_proprio(self, proprio: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Proprioception as the policy sees it (sensor corruption; identity otherwise)."""
 
@@ -57,6 +60,9 @@ class BareCondition:
 
     def on_reset(self, rng: np.random.Generator) -> dict:
         return {}
+
+    def on_step(self, t: int) -> None:
+        pass
 
     def on_proprio(self, proprio: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         return proprio

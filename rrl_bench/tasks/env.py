@@ -108,6 +108,7 @@ class TaskEnv(gym.Env):
         reward, success = self.sim.step(action)
         self.seconds["simulate"] += time.perf_counter() - t0
         self._t += 1
+        self.active_condition.on_step(self._t)
         truncated = self._t >= self.horizon
         return self._observe(), reward, False, truncated, {"success": success}
 

@@ -10,7 +10,7 @@ from rrl_bench.perturb.presets import BUILTIN_DIR, ENV_VAR, SEVERITIES, resolve
 
 REQUIRED = ("clean", "light-position", "light-direction", "object-color", "random-object", "all-visual",
             "sensor-noise", "sensor-dropout", "camera-pose", "texture", "light-intensity", "light-color",
-            "camera-fov")
+            "camera-fov", "moving-light", "camera-jitter", "object-mass", "object-friction", "joint-damping")
 
 GOOD = """
 description = "a test preset"

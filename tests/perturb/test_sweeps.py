@@ -10,7 +10,7 @@ from .conftest import Switch, build
 
 LEVELS = (0, 0.25, 0.5, 0.75, 1)
 FACTORS = ("light-position", "light-direction", "light-intensity", "light-color", "object-color", "camera-pose",
-           "camera-fov", "texture")
+           "camera-fov", "texture", "moving-light", "camera-jitter")
 SEEDS = (0, 1, 2)
 
 
