@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from rrl_bench.perturb import get_condition
 from rrl_bench.report.cost import PROJECT_STEPS, shared_build_s
 
 
@@ -165,6 +166,16 @@ def _measured_claims(summary: dict) -> bool:
     return any(c["verdict"] != "not measured" for c in summary.get("claims") or [])
 
 
+def condition_label(condition_id: str) -> str:
+    """The id, tagged where the condition is not a static distractor: a dynamics factor changes
+    the physics by design, a moving one changes every step."""
+    try:
+        cond = get_condition(condition_id)
+    except ValueError:  # a preset since removed: the id as recorded
+        return condition_id
+    return condition_id + (" (dynamics)" if cond.dynamics else " (moving)" if cond.moving else "")
+
+
 def provenance_rows(summary: dict) -> tuple[tuple[str, str], ...]:
     p = summary.get("provenance") or {}
     items = [("suite", f"{summary['suite']} ({summary['suite_id']})"), ("profile", summary["profile"]),
@@ -172,7 +183,7 @@ def provenance_rows(summary: dict) -> tuple[tuple[str, str], ...]:
              ("code version", f"{p.get('code_version')} (git {p.get('git_commit') or 'unknown'})"),
              ("encoder weights", ", ".join(summary["encoder_weights"])),
              ("tasks", ", ".join(summary["tasks"])), ("methods", ", ".join(summary["methods"])),
-             ("seeds", ", ".join(map(str, summary["seeds"]))), ("conditions", ", ".join(summary["conditions"])),
+             ("seeds", ", ".join(map(str, summary["seeds"]))), ("conditions", ", ".join(condition_label(c) for c in summary["conditions"])),
              ("evaluation episodes", str(summary.get("eval_episodes"))),
              ("device", f"{p.get('device')} on host {p.get('host')}"),
              ("software", f"python {p.get('python')}, mujoco {p.get('mujoco')}, torch {p.get('torch')}, "

@@ -79,3 +79,7 @@ def test_families_are_labelled():
     assert get_condition("moving-light").moving and not get_condition("light-position").moving
     assert get_condition("light-position+object-mass").family == "mixed"
     assert get_condition("sensor-noise").family == "sensor" and get_condition("clean").family == "clean"
+    from rrl_bench.report.tables import condition_label  # the report's provenance lists them so
+
+    assert [condition_label(c) for c in ("object-mass@hard", "moving-light", "texture")] == \
+        ["object-mass@hard (dynamics)", "moving-light (moving)", "texture"]
