@@ -63,6 +63,11 @@ METHODS: dict[str, MethodSpec] = {m.id: m for m in [
     _rrl("RRL(ShuffleNet)", "RRL with ShuffleNetV2 x1.0 features", "shufflenet_v2_x1_0"),
     _rrl("RRL(EfficientNet-Lite0)", "RRL with EfficientNet-Lite0 features (ImageNet weights installed with the "
          "project: runs offline)", "efficientnet_lite0"),
+    # [reference-v2]'s input-scale ablation: 0.01 is the 1.8th percentile of door's per-feature demo
+    # std (23 of 1,280 features below it; min 3e-5, median 0.33), so the worst feature's gain falls
+    # from ~3e4 to 100 and 98% of features keep mjrl's scale (docs/dapg.md)
+    _rrl("RRL(EfficientNet-Lite0, floored scale)", "RRL(EfficientNet-Lite0) with the policy's input scale floored "
+         "at 0.01", "efficientnet_lite0", options=(("input_scale_floor", 0.01),)),
     _rrl("RRL(VAE)", "RRL with a task-trained VAE encoder (64x64, 512-d latent), frozen", "vae"),
     _rrl("RRL(Vision)", "RRL features only, no proprioception", observations=("features",)),
     _rrl("RRL(Noise)", "RRL trained with 2% proprioceptive noise", train_condition="sensor-noise"),
