@@ -14,6 +14,12 @@ import pytest  # noqa: E402
 
 TESTS = Path(__file__).resolve().parent
 
+# `ci`: checked on every landing (.ci/run runs `pytest -m ci` after `make test`), kept out of the
+# few-minute default suite. A test parametrised over task ids runs its robosuite cases past lift there:
+# each costs ~9 s (robosuite builds its model procedurally), and lift keeps the family in the default
+# suite of every such test (pytest_collection_modifyitems below).
+CI_ONLY_TASKS = ("robosuite/door", "robosuite/pick-place-can", "robosuite/stack")
+
 
 @pytest.fixture
 def load_script():
@@ -73,7 +79,12 @@ def _shares_a_fixture(item) -> bool:
     return False
 
 
+@pytest.hookimpl(tryfirst=True)  # before pytest's own -m deselection reads the markers
 def pytest_collection_modifyitems(config, items):
+    for item in items:
+        params = getattr(getattr(item, "callspec", None), "params", {})
+        if params.get("task_id") in CI_ONLY_TASKS and item.get_closest_marker("slow") is None:
+            item.add_marker(pytest.mark.ci)
     shared = {item.nodeid.split("::", 1)[0] for item in items if _shares_a_fixture(item)}
     for item in items:
         module = item.nodeid.split("::", 1)[0]

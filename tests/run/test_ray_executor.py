@@ -88,6 +88,7 @@ def test_smoke_suite_through_ray_matches_local(ray_instance, tmp_path, monkeypat
     assert not list(Path(store.root).rglob(".*.tmp")), "no temp file left behind"
 
 
+@pytest.mark.ci  # ~20-50 s (worker start-ups, training); .ci/run runs it on every landing
 def test_killed_worker_is_retried_and_resumes_from_its_checkpoint(ray_instance, tmp_path):
     res = _results(run_suite(_suite("crash", ["crash-once"]), str(tmp_path), executor="ray", progress=False,
                              retries=1))
@@ -98,6 +99,7 @@ def test_killed_worker_is_retried_and_resumes_from_its_checkpoint(ray_instance, 
     assert run["provenance"]["resumed_from_step"] == 7
 
 
+@pytest.mark.ci  # ~20-50 s (worker start-ups, training); .ci/run runs it on every landing
 def test_failing_runs_are_reported_and_the_rest_finish(ray_instance, tmp_path):
     suite = _suite("faults", ["random", "always-fail", "crash-always"])
     res = _results(run_suite(suite, str(tmp_path), executor="ray", progress=False, retries=1))
@@ -114,6 +116,7 @@ def test_failing_runs_are_reported_and_the_rest_finish(ray_instance, tmp_path):
         "traceback"]
 
 
+@pytest.mark.ci  # ~20-50 s (worker start-ups, training); .ci/run runs it on every landing
 def test_ctrl_c_leaves_the_store_consistent_and_a_rerun_continues(ray_instance, tmp_path):
     suite = _suite("ctrlc", ["wait-for-release"])
     pid_files = []

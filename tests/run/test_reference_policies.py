@@ -26,13 +26,15 @@ EPISODES = 4  # one lockstep chunk, as in the stored record: a pixel agent encod
 
 # the pixel agents under one condition each (an episode costs ~5 s at the cpu profile): object-color
 # for RRL (its draws included), clean for FERM (the only condition its control run has)
+# (the pixel cases, ~17 s each, run in .ci/run's `-m ci` step)
 CASES = [(RUNS["state MLP (door DAPG(State) s0)"], "clean"), (RUNS["state MLP (door DAPG(State) s0)"], "object-color"),
-         (RUNS["pixels + frozen encoder (door RRL(EfficientNet-Lite0) s0)"], "object-color"),
-         (RUNS["SAC on pixels, frame stack (reacher FERM s0)"], "clean")]
+         pytest.param(RUNS["pixels + frozen encoder (door RRL(EfficientNet-Lite0) s0)"], "object-color",
+                      marks=pytest.mark.ci),
+         pytest.param(RUNS["SAC on pixels, frame stack (reacher FERM s0)"], "clean", marks=pytest.mark.ci)]
 
 
-@pytest.mark.parametrize("run_id, condition", CASES,
-                         ids=[f"{next(k for k, v in RUNS.items() if v == r)} {c}" for r, c in CASES])
+@pytest.mark.parametrize("run_id, condition", CASES, ids=["state clean", "state object-color", "RRL object-color",
+                                                          "FERM clean"])
 def test_a_checked_in_policy_reproduces_its_record(run_id, condition):
     if not (STORE / run_id / "eval" / f"{condition}.json").exists():
         pytest.skip(f"{run_id} was not evaluated under {condition}")

@@ -14,6 +14,7 @@ def test_robosuite_suite_validates_at_every_profile(profile):
     assert {"DAPG(State)", "RRL(EfficientNet-Lite0)", "FERM"} == set(suite.methods)
 
 
+@pytest.mark.ci  # ~20-50 s (worker start-ups, training); .ci/run runs it on every landing
 def test_dapg_state_runs_on_lift_at_the_smoke_profile(tmp_path):
     from rrl_bench.run import executor
 

@@ -1,5 +1,7 @@
 import json
 
+import pytest
+
 from rrl_bench.run import shared_inputs as si
 from rrl_bench.algos.dapg.config import config_for as dapg_config
 from rrl_bench.demos.generate import DEMO_SEED
@@ -52,6 +54,7 @@ def test_prepare_writes_the_demo_set_the_run_reads(tmp_path, monkeypatch):
     assert path.stat().st_mtime_ns == mtime  # found, not rebuilt
 
 
+@pytest.mark.ci  # ~20-50 s (worker start-ups, training); .ci/run runs it on every landing
 def test_prepare_trains_vaes_in_parallel_workers_into_the_store(tmp_path):
     specs = [spec(t, "RRL(VAE)", profile="smoke") for t in ("mjrl/reacher", "dmc/cartpole-swingup")]
     needs = si.prepare(specs, tmp_path, workers=2, progress=False)
