@@ -93,7 +93,6 @@ def _unit(rng: np.random.Generator) -> np.ndarray:
 
 
 class CameraPose:
-
     def __init__(self, params: CameraPoseParams, scene):
         self.p, self.scene = params, scene
         self.cams = policy_cameras(scene)

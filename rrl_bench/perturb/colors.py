@@ -138,7 +138,6 @@ def color_slots(model, task) -> list[ColorSlot]:
 
 
 class ObjectColor:
-
     def __init__(self, params: ObjectColorParams, scene):
         self.p, self.scene = params, scene
         self.slots = color_slots(scene.model, scene.task)

@@ -77,7 +77,6 @@ def _descends(model, b: int, root: int) -> bool:
 
 
 class _Dynamics:
-
     def __init__(self, params, scene):
         self.p, self.scene = params, scene
         self.bodies = object_bodies(scene.model, scene.task)

@@ -141,8 +141,18 @@ def sharpen_shadows(model: mujoco.MjModel) -> None:
     model.vis.map.znear = min(float(model.vis.map.znear), SHADOW_ZNEAR)
 
 
-class LightPosition:
+def place_light(m: mujoco.MjModel, f: LightFrame, pos: np.ndarray) -> np.ndarray | None:
+    """Put light f at pos; a directional light (no position) is turned to shine from there onto
+    its anchor (the sun moved), and its new direction returned."""
+    getattr(m, f.pos_field)[f.index] = pos
+    if not f.directional:
+        return None
+    d = (f.anchor - pos) / np.linalg.norm(f.anchor - pos)
+    getattr(m, f.dir_field)[f.index] = d
+    return d
 
+
+class LightPosition:
     def __init__(self, params: LightPositionParams, scene):
         self.p, self.scene = params, scene
         self.frames = light_frames(scene)
@@ -154,12 +164,9 @@ class LightPosition:
         for f in self.frames:
             q = rng.uniform(self.p.low, self.p.high)
             pos = f.position(q)
-            getattr(m, f.pos_field)[f.index] = pos
             entry = {"light": f.index, "sample": q.tolist(), "pos": pos.tolist()}
-            if f.directional:
-                d = f.anchor - pos
-                d /= np.linalg.norm(d)
-                getattr(m, f.dir_field)[f.index] = d
+            d = place_light(m, f, pos)
+            if d is not None:
                 entry["dir"] = d.tolist()
             out.append(entry)
         return {"lights": out}
@@ -169,7 +176,6 @@ class LightPosition:
 
 
 class LightDirection:
-
     def __init__(self, params: LightDirectionParams, scene):
         self.p, self.scene = params, scene
         self.frames = light_frames(scene)

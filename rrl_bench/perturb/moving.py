@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rrl_bench.perturb.camera import policy_cameras, turn_camera
-from rrl_bench.perturb.lights import light_frames, sharpen_shadows
+from rrl_bench.perturb.lights import light_frames, place_light, sharpen_shadows
 from rrl_bench.perturb.params import Interval, Params
 
 
@@ -58,7 +58,6 @@ def _triangle(x: float) -> float:
 
 
 class MovingLight:
-
     def __init__(self, params: MovingLightParams, scene):
         self.p, self.scene = params, scene
         self.frames = light_frames(scene)
@@ -83,18 +82,13 @@ class MovingLight:
         m = self.scene.model
         for f, centre, axis, span, speed, phase in self.paths:
             along = span * (_triangle(phase + t * speed / (2 * span)) - 0.5) if span > 0 else 0.0
-            pos = centre + along * axis
-            getattr(m, f.pos_field)[f.index] = pos
-            if f.directional:  # the sun moved: it shines from there onto its anchor
-                d = f.anchor - pos
-                getattr(m, f.dir_field)[f.index] = d / np.linalg.norm(d)
+            place_light(m, f, centre + along * axis)
 
     def on_proprio(self, x, rng):
         return x
 
 
 class CameraJitter:
-
     def __init__(self, params: CameraJitterParams, scene):
         self.p, self.scene = params, scene
         self.cams = policy_cameras(scene)

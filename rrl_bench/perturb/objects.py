@@ -60,7 +60,6 @@ class RandomObjectParams(Params):
 
 
 class RandomObject:
-
     def __init__(self, params: RandomObjectParams, scene):
         self.p, self.scene = params, scene
         self.geo = scene.geometry()

@@ -75,7 +75,6 @@ class SensorDropoutParams(Params):
 
 
 class SensorNoise:
-
     def __init__(self, params: SensorNoiseParams, scene):
         self.p = params
         self.joints = proprio_joints(scene.sim)
@@ -89,7 +88,6 @@ class SensorNoise:
 
 
 class SensorDropout:
-
     def __init__(self, params: SensorDropoutParams, scene):
         self.p = params
         self.horizon = int(scene.task.horizon)

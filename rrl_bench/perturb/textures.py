@@ -109,7 +109,6 @@ def surface_groups(model, task) -> list[SurfaceGroup]:
 
 
 class Texture:
-
     def __init__(self, params: TextureParams, scene):
         self.p, self.scene = params, scene
         m = scene.model
