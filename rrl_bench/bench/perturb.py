@@ -5,7 +5,8 @@
   attach_ms[cond]       once per env: binding the condition (random-object sweeps the
                         robot's joint ranges here)
   reset_ms[cond]        ActiveCondition.on_reset (restore the clean scene, draw, write fields)
-  step_ms[cond]         ActiveCondition.on_proprio, once per observation
+  step_ms[cond]         ActiveCondition.on_step and on_proprio, once per control step (the
+                        moving kinds move their lights and cameras here)
   render_ms[variant]    one camera frame: `bare` (the model without the rig), `clean` (rig
                         present, hidden) and each visual condition; rendered round robin
                         so a busy machine slows every variant alike
@@ -24,8 +25,10 @@ import time
 
 from rrl_bench.util import seeding
 
-CONDITIONS = ("clean", "light-position", "light-direction", "object-color", "random-object",
-              "random-object@hard", "all-visual", "camera-pose", "texture", "sensor-noise", "sensor-dropout")
+CONDITIONS = ("clean", "light-position", "light-direction", "light-intensity", "light-color", "moving-light",
+              "object-color", "random-object", "random-object@hard", "all-visual", "camera-pose", "camera-fov",
+              "camera-jitter", "texture", "sensor-noise", "sensor-dropout", "object-mass", "object-friction",
+              "joint-damping")
 
 
 def _ms(samples) -> float:
@@ -64,8 +67,9 @@ def measure_task(task_id: str, conditions=CONDITIONS, image_size: int = 84, rese
         srng = seeding.rng(0, "sensor", cond.id)
         active.on_reset(seeding.rng(0, "condition", cond.id))
         times = []
-        for _ in range(steps):
+        for t in range(1, steps + 1):
             t0 = time.perf_counter()
+            active.on_step(t)
             active.on_proprio(x, srng)
             times.append(time.perf_counter() - t0)
         if active.scene is not None:
