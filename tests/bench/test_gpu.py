@@ -4,9 +4,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "gpu_bench.py"
 
 
+@pytest.mark.ci  # ~12 s; .ci/run runs it on every landing
 def test_gpu_bench_cpu_mode_with_tiny_sizes_passes_its_own_checks():
     proc = subprocess.run([sys.executable, str(SCRIPT), "--device", "cpu", "--tiny"], capture_output=True, text=True,
                           timeout=300)

@@ -25,6 +25,7 @@ def test_help_lists_the_commands():
         assert cmd in out.output
 
 
+@pytest.mark.ci  # ~10 s (spawns a pool); .ci/run runs it on every landing
 def test_process_pool_gives_the_in_process_numbers(tmp_path):
     from rrl_bench.run.executor import run_suite
     from rrl_bench.run.suites import validate_suite

@@ -58,6 +58,7 @@ def _alive(pid: int) -> bool:
         return False
 
 
+@pytest.mark.ci  # ~25 s (three CLI runs); .ci/run runs it on every landing
 def test_killed_suite_resumes_without_redoing_finished_work(tmp_path):
     store = tmp_path / "store"
     cmd = [sys.executable, "-m", "rrl_bench.cli", "run", "--suite", str(_suite_file(tmp_path)), "--store", str(store),

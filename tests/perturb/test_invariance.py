@@ -4,6 +4,7 @@ the hidden rig and texture bank change nothing against the bare model."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from rrl_bench.perturb import Condition
 from rrl_bench.tasks import TaskEnv, get_task, make_simulator
@@ -47,6 +48,7 @@ def test_visual_and_sensor_conditions_keep_physics(task_id):
     env.close()
 
 
+@pytest.mark.ci  # ~10 s; the swapped-condition invariance test covers the same on all 16 tasks; .ci/run runs it on every landing
 def test_separately_built_envs_agree():
     """The same check through make() per condition (no swapping), on one task per family."""
     for task_id in ("adroit/door", "mjrl/reacher", "dmc/walker-walk"):

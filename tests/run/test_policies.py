@@ -12,6 +12,10 @@ from rrl_bench.run import executor
 from rrl_bench.run.policies import POLICY_FILE, PolicyFileError, load_policy, policy_meta
 from rrl_bench.run.suites import load_suite
 
+# the module trains three smoke runs (~60 s of a core); .ci/run runs it on every landing, and the
+# default suite keeps tests/run/test_reference_policies.py's state-policy cases
+pytestmark = pytest.mark.ci
+
 SUITE = ('name = "kept"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\n'
          'methods = ["random", "RRL(EfficientNet-Lite0)", "FERM"]\nseeds = [0]\nconditions = ["clean"]\n'
          'eval_episodes = 2\n')

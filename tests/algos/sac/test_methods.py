@@ -119,6 +119,7 @@ def _random_obs(ctx: RunContext, n: int) -> dict:
                 rng.normal(size=(n, *sp.shape)).astype(sp.dtype)) for k, sp in space.spaces.items()}
 
 
+@pytest.mark.ci  # ~10 s (trains FERM); .ci/run runs it on every landing
 def test_frame_stacks_of_interleaved_episode_batches_stay_apart(tmp_path):
     """The overlapped evaluation layout steps two batches in turn: each keeps its own stacks,
     so the scores and every episode equal the simple layout's."""
