@@ -5,6 +5,7 @@ encoder (if any) turns pixels into features, which algorithm learns it, which re
 """
 from __future__ import annotations
 
+import importlib.metadata
 from dataclasses import dataclass, field
 
 
@@ -180,8 +181,6 @@ def define(method: MethodSpec) -> MethodSpec:
 
 def package_methods() -> dict:
     """Entry points of the rrl_bench.methods group (name -> EntryPoint), not loaded."""
-    import importlib.metadata
-
     return {ep.name: ep for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
 
 
