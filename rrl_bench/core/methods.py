@@ -2,6 +2,8 @@
 
 To add a method, append a MethodSpec: which observations the policy sees, which frozen
 encoder (if any) turns pixels into features, which algorithm learns it, which reward.
+Outside the package, a suite's [[method]] table or an installed package's entry point derives
+one from a built-in base (derive, define; docs/evaluate-your-own.md).
 """
 from __future__ import annotations
 
