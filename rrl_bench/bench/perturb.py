@@ -1,16 +1,19 @@
 """What the conditions cost: applying them at reset and per step, and rendering with them.
 
-`measure()` returns a dict (medians, milliseconds) that `rrl-bench bench` can embed;
-`python -m rrl_bench.bench.perturb [--tasks ...] [--json FILE]` prints it. Per task:
+`measure()` returns a dict (medians, milliseconds); `rrl-bench bench render --conditions all`
+prints its table, and `python -m rrl_bench.bench.perturb [--tasks ...] [--json FILE]` the whole
+dict. Per task:
   attach_ms[cond]       once per env: binding the condition (random-object sweeps the
                         robot's joint ranges here)
   reset_ms[cond]        ActiveCondition.on_reset (restore the clean scene, draw, write fields)
   step_ms[cond]         ActiveCondition.on_step and on_proprio, once per control step (the
-                        moving kinds move their lights and cameras here)
+                        moving kinds move their lights, cameras, objects and clips here)
   render_ms[variant]    one camera frame: `bare` (the model without the rig), `clean` (rig
                         present, hidden) and each visual condition; rendered round robin
                         so a busy machine slows every variant alike
   render_vs_bare        render_ms / render_ms["bare"]
+  physics_ms[cond]      one control step of the simulator (random actions), for clean and each
+                        dynamics condition: what resized, heavier or damped objects cost
 Per family: the median over its tasks. All conditions share one compiled model per task
 (they compile the same structure), so they are attached to one simulator in turn.
 """
@@ -23,12 +26,14 @@ import platform
 import statistics
 import time
 
+import numpy as np
+
 from rrl_bench.util import seeding
 
 CONDITIONS = ("clean", "light-position", "light-direction", "light-intensity", "light-color", "moving-light",
-              "object-color", "random-object", "random-object@hard", "all-visual", "camera-pose", "camera-fov",
-              "camera-jitter", "texture", "sensor-noise", "sensor-dropout", "object-mass", "object-friction",
-              "joint-damping")
+              "object-color", "random-object", "random-object@hard", "moving-object", "all-visual", "camera-pose",
+              "camera-fov", "camera-jitter", "texture", "moving-background", "sensor-noise", "sensor-dropout",
+              "object-mass", "object-friction", "joint-damping", "object-size")
 
 
 def _ms(samples) -> float:
@@ -92,10 +97,24 @@ def measure_task(task_id: str, conditions=CONDITIONS, image_size: int = 84, rese
                 t0 = time.perf_counter()
                 e.render_pixels()
                 samples[v].append((time.perf_counter() - t0) / len(task.cameras))
+    physics = {}
+    rng = np.random.default_rng(0)
+    for v in [c for c in conditions if c == "clean" or bound[c][0].dynamics]:
+        if env.active_condition.scene is not None:
+            env.active_condition.scene.restore()
+        env.condition, env.active_condition = bound[v]
+        env.reset(seed=seeds[0])
+        times = []
+        for _ in range(steps):
+            a = rng.uniform(env.action_space.low, env.action_space.high)
+            t0 = time.perf_counter()
+            env.sim.step(a)
+            times.append(time.perf_counter() - t0)
+        physics[v] = _ms(times)
     bare.close()
     env.close()
     render = {v: _ms(t) for v, t in samples.items()}
-    return {"attach_ms": attach, "reset_ms": reset, "step_ms": step, "render_ms": render,
+    return {"attach_ms": attach, "reset_ms": reset, "step_ms": step, "render_ms": render, "physics_ms": physics,
             "render_vs_bare": {v: round(render[v] / render["bare"], 3) for v in variants},
             "cameras": len(task.cameras)}
 
@@ -112,7 +131,7 @@ def measure(tasks=None, conditions=CONDITIONS, image_size: int = 84, resets: int
         rows = [per_task[t] for t in tasks if TASKS[t].family == fam]
         families[fam] = {
             field: {k: round(statistics.median(r[field][k] for r in rows), 4) for k in rows[0][field]}
-            for field in ("attach_ms", "reset_ms", "step_ms", "render_ms", "render_vs_bare")
+            for field in ("attach_ms", "reset_ms", "step_ms", "render_ms", "render_vs_bare", "physics_ms")
         }
     try:
         load = os.getloadavg()[0]

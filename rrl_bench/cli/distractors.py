@@ -27,9 +27,12 @@ def cli():
 @click.option("--n", type=click.IntRange(1, 32), default=4, show_default=True, help="Samples (columns).")
 @click.option("--size", type=click.IntRange(16, 1024), default=128, show_default=True, help="Image size, pixels.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Base seed of the sample episodes.")
+@click.option("--steps", default=None,
+              help="Columns are these control steps of one episode (zero actions), e.g. 0,10,20: the moving "
+                   "factors' motion. Writes <task>_steps.png.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Output folder.")
-def preview_cmd(task_id, conditions, n, size, seed, out_dir):
+def preview_cmd(task_id, conditions, n, size, seed, steps, out_dir):
     """Write a PNG grid (rows: conditions, columns: samples) and the sampled parameters."""
     from rrl_bench.perturb import PresetError, UnknownConditionError, get_condition
     from rrl_bench.envs.gallery import preview
@@ -42,7 +45,11 @@ def preview_cmd(task_id, conditions, n, size, seed, out_dir):
             get_condition(c)
     except (UnknownTaskError, UnknownConditionError, PresetError) as exc:
         raise click.UsageError(str(exc)) from None
-    png, meta = preview(task_id, out_dir, conds, n=n, size=size, seed=seed)
+    try:
+        at = [int(t) for t in steps.split(",")] if steps else None
+        png, meta = preview(task_id, out_dir, conds, n=n, size=size, seed=seed, steps=at)
+    except ValueError as exc:  # not integers, or not ascending from 0
+        raise click.UsageError(f"--steps: expected ascending control steps from 0, e.g. 0,10,20 ({exc})") from None
     click.echo(f"{png}\n{meta}")
 
 

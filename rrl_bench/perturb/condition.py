@@ -12,6 +12,7 @@ from rrl_bench.perturb.params import Params
 from rrl_bench.perturb.presets import DEFAULT_SEVERITY, SEVERITIES, Preset, load_presets, resolve
 from rrl_bench.perturb.scene import Scene, add_rig
 from rrl_bench.perturb.textures import add_texture_bank
+from rrl_bench.perturb.video import add_video_bank
 from rrl_bench.tasks.simulator import Simulator
 from rrl_bench.tasks.spec import TaskSpec
 
@@ -68,6 +69,7 @@ class Condition:
     def edit_spec(self, spec: mujoco.MjSpec, task: TaskSpec) -> None:
         add_rig(spec)
         add_texture_bank(spec)
+        add_video_bank(spec)  # after the texture bank: neither shifts an id the other holds
 
     def attach(self, sim: Simulator, task: TaskSpec) -> ActiveCondition:
         return ActiveCondition(self, sim, task)

@@ -8,12 +8,14 @@ from rrl_bench.perturb.colors import ObjectColor, ObjectColorParams
 from rrl_bench.perturb.lights import (LightColor, LightColorParams, LightDirection, LightDirectionParams,
                                       LightIntensity, LightIntensityParams, LightPosition, LightPositionParams)
 from rrl_bench.perturb.dynamics import (JointDamping, JointDampingParams, ObjectFriction, ObjectFrictionParams,
-                                        ObjectMass, ObjectMassParams)
-from rrl_bench.perturb.moving import CameraJitter, CameraJitterParams, MovingLight, MovingLightParams
+                                        ObjectMass, ObjectMassParams, ObjectSize, ObjectSizeParams)
+from rrl_bench.perturb.moving import (CameraJitter, CameraJitterParams, MovingLight, MovingLightParams, MovingObject,
+                                      MovingObjectParams)
 from rrl_bench.perturb.objects import RandomObject, RandomObjectParams
 from rrl_bench.perturb.params import Params
 from rrl_bench.perturb.sensors import SensorDropout, SensorDropoutParams, SensorNoise, SensorNoiseParams
 from rrl_bench.perturb.textures import Texture, TextureParams
+from rrl_bench.perturb.video import MovingBackground, MovingBackgroundParams
 
 
 FAMILIES = ("visual", "sensor", "dynamics")  # what a kind changes: pixels only, readings only, the physics
@@ -44,9 +46,12 @@ KINDS: dict[str, Kind] = {k.name: k for k in [
     Kind("texture", TextureParams, Texture, "visual"),
     Kind("moving_light", MovingLightParams, MovingLight, "visual", moving=True),
     Kind("camera_jitter", CameraJitterParams, CameraJitter, "visual", moving=True),
+    Kind("moving_object", MovingObjectParams, MovingObject, "visual", moving=True),
+    Kind("moving_background", MovingBackgroundParams, MovingBackground, "visual", moving=True),
     Kind("sensor_noise", SensorNoiseParams, SensorNoise, "sensor"),
     Kind("sensor_dropout", SensorDropoutParams, SensorDropout, "sensor"),
     Kind("object_mass", ObjectMassParams, ObjectMass, "dynamics"),
     Kind("object_friction", ObjectFrictionParams, ObjectFriction, "dynamics"),
     Kind("joint_damping", JointDampingParams, JointDamping, "dynamics"),
+    Kind("object_size", ObjectSizeParams, ObjectSize, "dynamics"),
 ]}

@@ -14,7 +14,7 @@ door's top camera to the table). An object placed t metres from the camera is sc
 t / 0.86, so it covers as much of the image as the paper's object on Adroit's table,
 whether free space puts it near the camera, far behind the workspace, or in cartpole's
 distant view. The objects are rig geoms: they never collide (contype = conaffinity = 0);
-slots not used are hidden.
+slots not used are hidden. Strength s scales the size range by s (0: nothing injected).
 """
 from __future__ import annotations
 
@@ -51,6 +51,7 @@ class RandomObjectParams(Params):
         "view": Interval((0.0, 0.8), lo=0.0, hi=1.0, doc="|u|, |v| of the centre, fraction of the half-image"),
         "depth": Interval((0.5, 0.95), lo=0.05, hi=1.0, doc="fraction of the distance to the first surface hit"),
     }
+    NEUTRAL = {"size": (0.0, 0.0)}  # strength 0 (sweeps): nothing injected; in between, smaller objects
     count: tuple = FIELDS["count"].default
     size: tuple = FIELDS["size"].default
     types: tuple = FIELDS["types"].default
@@ -67,6 +68,8 @@ class RandomObject:
     def apply(self, rng: np.random.Generator) -> dict:
         geo, m, p = self.geo, self.scene.model, self.p
         geo.begin_episode()
+        if p.size[1] <= 0.0:  # strength 0: no object, and the scene exactly clean's
+            return {"objects": []}
         count = int(rng.integers(p.count[0], p.count[1] + 1))
         margin = MARGIN * self.geo.view_distance / REFERENCE_DISTANCE
         cam = geo.cameras[0]

@@ -108,7 +108,7 @@ class Params:
     KIND: ClassVar[str] = ""
     FIELDS: ClassVar[dict[str, Any]] = {}
     # Field values at which the kind does nothing (strength 0 of a sweep). A kind without
-    # them has no continuous strength (random_object: a count; sensor_dropout: spans).
+    # them has no continuous strength.
     NEUTRAL: ClassVar[dict[str, Any]] = {}
 
     @classmethod

@@ -72,6 +72,7 @@ class Scene:
         self._geom_matid0 = m.geom_matid.copy()  # texture swaps materials
         self._cam0 = {f: getattr(m, f).copy() for f in _CAM_FIELDS}  # camera-pose moves cameras, camera-fov zooms them
         self._dyn0 = {f: getattr(m, f).copy() for f in _DYNAMICS_FIELDS}  # the dynamics factors (dynamics.py)
+        self._dyn_tracked: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # object-size's entries (track_dynamics)
         self._dynamics_dirty = False
         self._scratch: mujoco.MjData | None = None
         self._geometry = None
@@ -96,6 +97,15 @@ class Scene:
         self._color_mats = np.union1d(self._color_mats, np.asarray(mats, int)).astype(int)
         self._color_sites = np.union1d(self._color_sites, np.asarray(sites, int)).astype(int)
 
+    def track_dynamics(self, field: str, index) -> None:
+        """Declare entries of a model field a dynamics kind changes beyond the four every scene
+        keeps (restored at reset after a dynamics episode). Only these entries: a task may move
+        others at its own reset (Adroit's door frame body, relocate's target site)."""
+        index = np.asarray(index, int)
+        if field in self._dyn_tracked:
+            index = np.union1d(self._dyn_tracked[field][0], index).astype(int)
+        self._dyn_tracked[field] = (index, getattr(self.model, field)[index].copy())
+
     def dynamics_changed(self) -> None:
         """A dynamics kind scaled masses, frictions or dampings: recompute the model's derived
         constants (mj_setConst: subtree masses, inverse weights), keeping the cameras, lights
@@ -117,6 +127,8 @@ class Scene:
         if self._dynamics_dirty:  # only after a dynamics kind: clean never calls mj_setConst
             for f, v in self._dyn0.items():
                 getattr(m, f)[:] = v
+            for f, (idx, v) in self._dyn_tracked.items():
+                getattr(m, f)[idx] = v
             self.dynamics_changed()
             self._dynamics_dirty = False
         for f, v in self._light0.items():

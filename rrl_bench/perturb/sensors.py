@@ -14,6 +14,7 @@ env's sensor stream. The paper's 2 % is std = 0.02.
 sensor-dropout: per episode, `joints` readings fail, each for a span of `span` x the
 task's horizon starting at a uniform step, either stuck at the last good reading
 ("hold"; a span starting at reset freezes the first reading) or reading zero ("zero").
+Strength s scales the span range by s: at 0 no reading fails.
 """
 from __future__ import annotations
 
@@ -69,6 +70,7 @@ class SensorDropoutParams(Params):
         "span": Interval((0.1, 0.3), lo=0.0, hi=1.0, doc="failure length, fraction of the horizon"),
         "modes": Choices(DROPOUT_MODES, allowed=DROPOUT_MODES),
     }
+    NEUTRAL = {"span": (0.0, 0.0)}  # strength 0 (sweeps): failures of no length; in between, shorter ones
     joints: tuple = FIELDS["joints"].default
     span: tuple = FIELDS["span"].default
     modes: tuple = FIELDS["modes"].default
@@ -103,7 +105,7 @@ class SensorDropout:
         idx = rng.choice(n, size=k, replace=False)
         self.failures = []
         for i in idx:
-            length = max(1, int(round(rng.uniform(*self.p.span) * self.horizon)))
+            length = int(round(rng.uniform(*self.p.span) * self.horizon))  # 0 (strength 0): never fails
             start = int(rng.integers(0, max(1, self.horizon - length + 1)))
             mode = self.p.modes[int(rng.integers(len(self.p.modes)))]
             self.failures.append((int(i), start, length, mode))

@@ -31,6 +31,23 @@ def test_preview_multi_camera_cells(tmp_path):
     assert img.shape[1] == LABEL_WIDTH + 3 * 16 + GAP
 
 
+def test_preview_steps_shows_one_episode_moving(tmp_path):
+    res = CliRunner().invoke(cli, ["preview", "--task", "dmc/cartpole-swingup", "--conditions", "clean,moving-object",
+                                   "--steps", "0,4,8", "--size", "24", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    img = np.asarray(Image.open(tmp_path / "dmc_cartpole-swingup_steps.png")).astype(int)
+    assert img.shape == (HEADER + 2 * (24 + GAP), LABEL_WIDTH + 3 * (24 + GAP), 3)
+    cell = [[img[HEADER + r * 26:HEADER + r * 26 + 24, LABEL_WIDTH + c * 26:LABEL_WIDTH + c * 26 + 24] for c in range(3)]
+            for r in range(2)]
+    added = [np.abs(cell[1][c] - cell[0][c]).sum() for c in range(3)]  # the object, step by step
+    assert min(added) > 0 and not np.array_equal(cell[1][0] - cell[0][0], cell[1][2] - cell[0][2])
+    meta = json.loads((tmp_path / "dmc_cartpole-swingup_steps.json").read_text())
+    assert meta["rows"][1]["cells"][0]["steps"] == [0, 4, 8]
+    for bad in ("4,2", "a,b"):
+        res = CliRunner().invoke(cli, ["preview", "--task", "dmc/cartpole-swingup", "--steps", bad, "--out", str(tmp_path)])
+        assert res.exit_code == 2 and "--steps: expected ascending control steps" in res.output
+
+
 def test_bad_condition_or_task_is_one_line(tmp_path):
     for args in (["--task", "adroit/door", "--conditions", "fog"], ["--task", "nope/x"],
                  ["--task", "adroit/door", "--conditions", "light-position@ultra"]):
@@ -62,4 +79,5 @@ def test_list_distractors_shows_each_presets_ranges():
     assert "medium: texture p=0.7 patterns=[checker, gradient, noise] tint=[0.3, 1]" in out.output
     items = {i["id"]: i for i in json.loads(CliRunner().invoke(main, ["list", "distractors", "--json"]).output)}
     assert items["camera-pose"]["ranges"]["easy"] == {"camera_pose": {"shift": [0.0, 0.02], "angle": [0.0, 2.0]}}
-    assert items["texture"]["strength"] and not items["random-object"]["strength"]
+    presets = {i: item for i, item in items.items() if "strength" in item}
+    assert "random-object" in presets and all(item["strength"] for item in presets.values()), presets

@@ -11,7 +11,7 @@ from rrl_bench.envs.factory import make
 SIZE = 32
 SHADOW = 256
 VISUAL = ("light-position", "light-direction", "light-intensity", "light-color", "object-color", "random-object",
-          "camera-pose", "camera-fov", "texture", "moving-light", "camera-jitter")
+          "camera-pose", "camera-fov", "texture", "moving-light", "camera-jitter", "moving-object", "moving-background")
 
 
 def build(task_id: str, condition: str = "clean", size: int = SIZE, **kw):

@@ -5,6 +5,7 @@ import numpy as np
 
 from rrl_bench.perturb import get_condition
 from rrl_bench.perturb.textures import BANK_PREFIX, PATTERNS, VARIANTS
+from rrl_bench.perturb.video import CLIPS, FRAMES, VIDEO_PREFIX
 
 from .conftest import build
 
@@ -41,14 +42,16 @@ def test_camera_pose_turns_tracking_cameras_through_their_world_orientation():
     env.close()
 
 
-def test_texture_bank_is_in_every_model_and_unused_under_clean():
+def test_texture_and_video_banks_are_in_every_model_and_unused_under_clean():
     env = build("mjrl/peg-insertion", pixels=False)
     m = env.sim.model
     bank = {i for i in range(m.nmat) if m.material(i).name.startswith(BANK_PREFIX)}
-    assert len(bank) == len(PATTERNS) * VARIANTS * 2
-    assert min(bank) == m.nmat - len(bank)  # appended: no existing material moves
+    video = {i for i in range(m.nmat) if m.material(i).name.startswith(VIDEO_PREFIX)}
+    assert len(bank) == len(PATTERNS) * VARIANTS * 2 and len(video) == CLIPS * FRAMES * 2
+    # appended, the texture bank then the clips: no existing material moves
+    assert min(bank) == m.nmat - len(video) - len(bank) and min(video) == m.nmat - len(video)
     env.reset(seed=0)
-    assert not bank & set(m.geom_matid.tolist())
+    assert not (bank | video) & set(m.geom_matid.tolist())
     env.close()
 
 

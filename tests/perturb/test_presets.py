@@ -10,7 +10,8 @@ from rrl_bench.perturb.presets import BUILTIN_DIR, ENV_VAR, SEVERITIES, resolve
 
 REQUIRED = ("clean", "light-position", "light-direction", "object-color", "random-object", "all-visual",
             "sensor-noise", "sensor-dropout", "camera-pose", "texture", "light-intensity", "light-color",
-            "camera-fov", "moving-light", "camera-jitter", "object-mass", "object-friction", "joint-damping")
+            "camera-fov", "moving-light", "camera-jitter", "moving-object", "moving-background", "object-mass",
+            "object-friction", "joint-damping", "object-size")
 
 GOOD = """
 description = "a test preset"

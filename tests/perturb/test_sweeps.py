@@ -10,7 +10,7 @@ from .conftest import Switch, build
 
 LEVELS = (0, 0.25, 0.5, 0.75, 1)
 FACTORS = ("light-position", "light-direction", "light-intensity", "light-color", "object-color", "camera-pose",
-           "camera-fov", "texture", "moving-light", "camera-jitter")
+           "camera-fov", "texture", "moving-light", "camera-jitter", "moving-background")
 SEEDS = (0, 1, 2)
 
 
@@ -52,8 +52,46 @@ def test_strength_ids():
     hard = dict(get_condition("camera-pose@hard").components)["camera_pose"]
     assert dict(get_condition("camera-pose@1").components)["camera_pose"] == hard  # 1 = the hard ranges
     assert dict(get_condition("camera-pose@0").components)["camera_pose"].shift == (0.0, 0.0)
-    for bad, fragment in [("light-position@2", "outside [0, 1]"), ("random-object@0.5", "no continuous strength"),
-                          ("light-position@-0.1", "outside [0, 1]"), ("light-position@x", "unknown severity 'x'")]:
+    for bad, fragment in [("light-position@2", "outside [0, 1]"),                           ("light-position@-0.1", "outside [0, 1]"), ("light-position@x", "unknown severity 'x'")]:
         with pytest.raises(UnknownConditionError, match=fragment.replace("[", r"\[").replace("]", r"\]")) as exc:
             get_condition(bad)
         assert "\n" not in str(exc.value)
+
+
+def test_injected_objects_and_dropouts_vanish_at_strength_zero_and_grow_with_it():
+    env = build("adroit/door", size=32)
+    ids = [f"{f}@{lv}" for f in ("random-object", "moving-object") for lv in (0, 0.5, 1)]
+    conds = Switch(env, ids)
+    seeds = (0, 1, 2, 3)
+    base = {s: conds.use("clean").reset(seed=s)[0]["pixels"].astype(np.int16) for s in seeds}
+    for f in ("random-object", "moving-object"):
+        change = {lv: np.mean([np.abs(conds.use(f"{f}@{lv}").reset(seed=s)[0]["pixels"] - base[s]).mean()
+                               for s in seeds]) for lv in (0, 0.5, 1)}
+        assert change[0] == 0 and change[1] > change[0.5] > 0, f"{f}: {change}"
+    env.close()
+    hard = dict(get_condition("sensor-dropout@1").components)["sensor_dropout"]
+    assert hard == dict(get_condition("sensor-dropout@hard").components)["sensor_dropout"]
+    env = build("adroit/door", "sensor-dropout@0", pixels=False)
+    ref = build("adroit/door", pixels=False)
+    for e in (env, ref):
+        e.reset(seed=5)
+    zeros = np.zeros(env.action_space.shape)
+    for _ in range(30):
+        assert np.array_equal(env.step(zeros)[0]["proprio"], ref.step(zeros)[0]["proprio"])
+    env.close()
+    ref.close()
+
+
+def test_a_kind_without_a_neutral_has_no_strength():
+    from dataclasses import dataclass
+
+    from rrl_bench.perturb.params import Number, Params
+
+    @dataclass(frozen=True)
+    class Fixed(Params):
+        KIND = "fixed"
+        FIELDS = {"x": Number(1.0)}
+        x: float = 1.0
+
+    with pytest.raises(ValueError, match="fixed has no continuous strength"):
+        Fixed().at_strength(0.5)

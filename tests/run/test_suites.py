@@ -90,7 +90,6 @@ def test_a_sweep_expands_to_one_condition_per_level(tmp_path):
     ('sweep = {factor = "object-color"}', "field 'sweep': missing key 'levels'"),
     ('sweep = {factor = "object-color", levels = [0, 1], steps = 3}', "field 'sweep': unknown key 'steps'"),
     ('sweep = {factor = "fog", levels = [0, 1]}', "unknown condition 'fog'"),
-    ('sweep = {factor = "random-object", levels = [0, 1]}', "'random-object' has no continuous strength"),
     ('sweep = {factor = "object-color@hard", levels = [0, 1]}', "field 'sweep.factor': expected one condition id"),
     ('sweep = {factor = "object-color", levels = [0, 1.5]}', "strength '1.5' in 'object-color@1.5' is outside [0, 1]"),
     ('sweep = {factor = "object-color", levels = [0.5]}', "field 'sweep.levels': expected a list of at least two"),
