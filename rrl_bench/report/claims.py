@@ -109,7 +109,7 @@ class ClaimRow:
             if n["does not hold"] or n["cannot tell"]:
                 out += f", does not hold on {n['does not hold']}, cannot tell on {n['cannot tell']}"
             return out + (f" ({n['uninformative']} uninformative)" if n["uninformative"] else "")
-        return "; ".join(f"{label} {_show(v, self.unit)}" for label, v in self.figures)
+        return "; ".join(f"{label} {show_estimate(v, self.unit)}" for label, v in self.figures)
 
     def to_dict(self) -> dict:
         statement, paper = CLAIMS[self.claim]
@@ -123,7 +123,7 @@ class ClaimRow:
         return out
 
 
-def _show(v, unit: str) -> str:
+def show_estimate(v, unit: str) -> str:
     if v is None:
         return "-"
     if isinstance(v, Estimate):
@@ -179,7 +179,7 @@ def _preference(key: GroupKey) -> tuple:
             key.encoder)
 
 
-def _scopes(results: dict, costs: list[RunCost]) -> dict[tuple[str, str, str], dict[str, _Group]]:
+def method_scopes(results: dict, costs: list[RunCost]) -> dict[tuple[str, str, str], dict[str, _Group]]:
     """(task, profile, setting) -> {base method: its preferred group}. Methods without demos
     (NPG(State)) belong to every setting of their task."""
     runs, _ = usable_runs(results)
@@ -203,14 +203,14 @@ def _scopes(results: dict, costs: list[RunCost]) -> dict[tuple[str, str, str], d
     return {k: v for k, v in sorted(out.items()) if not (k[2] and set(v) <= {NPG})}
 
 
-def _estimate(per_seed: PerSeed, reps: int) -> Estimate | None:
+def estimate_of(per_seed: PerSeed, reps: int) -> Estimate | None:
     if not per_seed:
         return None
     m = _matrix([per_seed[s] for s in sorted(per_seed)])
     return bootstrap_mean(m, reps, seed=0) if m.shape[1] else None
 
 
-def _minus(a: PerSeed, b: PerSeed) -> PerSeed:
+def paired_minus(a: PerSeed, b: PerSeed) -> PerSeed:
     """a - b paired by training seed and episode seed, over what both have."""
     return {s: {e: a[s][e] - b[s][e] for e in a[s] if e in b[s]} for s in sorted(set(a) & set(b))}
 
@@ -232,7 +232,7 @@ def _sign(d: Estimate, threshold: float = 0.0, inclusive: bool = False) -> str:
     return UNCLEAR
 
 
-def _pairing(d: Estimate) -> str:
+def pairing_note(d: Estimate) -> str:
     return (f"{d.n_seeds} seed(s) paired, {d.n_episodes} episodes each"
             + (" (one seed: the interval covers evaluation noise only)" if d.ci_over == "episodes" else ""))
 
@@ -272,8 +272,8 @@ def _claim_a(scope, groups: dict[str, _Group], rrl: _Group, reps) -> list[ClaimR
     partners = [(g, part) for g, part in ((groups.get(DAPG_EQUAL), "equal samples"), (groups.get(DAPG), "full budget"))
                 if g is not None]
     for dapg, part in partners:
-        ea, eb = _estimate(rrl.scores(CLEAN), reps), _estimate(dapg.scores(CLEAN), reps)
-        d = _estimate(_minus(rrl.scores(CLEAN), dapg.scores(CLEAN)), reps)
+        ea, eb = estimate_of(rrl.scores(CLEAN), reps), estimate_of(dapg.scores(CLEAN), reps)
+        d = estimate_of(paired_minus(rrl.scores(CLEAN), dapg.scores(CLEAN)), reps)
         if ea is None or eb is None or d is None:
             continue
         budgets, budget_note, equal = _budgets(rrl, dapg)
@@ -282,7 +282,7 @@ def _claim_a(scope, groups: dict[str, _Group], rrl: _Group, reps) -> list[ClaimR
         if not _learns(eb):
             why = _join(why, f"{_label(dapg)} itself does not learn (< {STRUGGLE:g}%): nothing to approach")
         verdict, note = _gated(_sign(d, -MARGIN, inclusive=True), why,
-                               _join(f"approaches = within {MARGIN:g} points or better", _pairing(d), budget_note))
+                               _join(f"approaches = within {MARGIN:g} points or better", pairing_note(d), budget_note))
         rows.append(ClaimRow("a", scope, CLEAN, f"{_label(rrl)} - {_label(dapg)}, clean success (points)",
                              ((_label(rrl), ea), (_label(dapg), eb), ("difference", d)), verdict, note,
                              part=part if len(partners) > 1 else "", informative=not why, why_not=why,
@@ -292,7 +292,7 @@ def _claim_a(scope, groups: dict[str, _Group], rrl: _Group, reps) -> list[ClaimR
 
 def _claim_b(scope, groups: dict[str, _Group], reps) -> list[ClaimRow]:
     npg, dapg = groups[NPG], groups.get(DAPG)
-    en = _estimate(npg.scores(CLEAN), reps)
+    en = estimate_of(npg.scores(CLEAN), reps)
     if en is None:
         return []
     verdict = HOLDS if _struggles(en) else FAILS if en.ci_low >= STRUGGLE else UNCLEAR
@@ -300,23 +300,23 @@ def _claim_b(scope, groups: dict[str, _Group], reps) -> list[ClaimRow]:
     where = {HOLDS: "below", UNCLEAR: "straddles", FAILS: "at or above"}[verdict]
     note, budgets = f"NPG(State)'s interval {where} {STRUGGLE:g}%", ()
     if dapg is not None:
-        ed = _estimate(dapg.scores(CLEAN), reps)
-        d = _estimate(_minus(dapg.scores(CLEAN), npg.scores(CLEAN)), reps)
+        ed = estimate_of(dapg.scores(CLEAN), reps)
+        d = estimate_of(paired_minus(dapg.scores(CLEAN), npg.scores(CLEAN)), reps)
         if ed is not None and d is not None:
             figures += ((_label(dapg), ed), ("demonstrations help (DAPG - NPG)", d))
             budgets, budget_note, _ = _budgets(dapg, npg)
-            note = _join(note, f"demonstrations help: {_sign(d)}", _pairing(d), budget_note)
+            note = _join(note, f"demonstrations help: {_sign(d)}", pairing_note(d), budget_note)
     return [ClaimRow("b", scope, CLEAN, "NPG(State) clean success (%)", figures, verdict, note, budgets=budgets)]
 
 
 def _claim_c(scope, rrl: _Group, vae: _Group, reps) -> list[ClaimRow]:
-    ea, eb = _estimate(rrl.scores(CLEAN), reps), _estimate(vae.scores(CLEAN), reps)
-    d = _estimate(_minus(rrl.scores(CLEAN), vae.scores(CLEAN)), reps)
+    ea, eb = estimate_of(rrl.scores(CLEAN), reps), estimate_of(vae.scores(CLEAN), reps)
+    d = estimate_of(paired_minus(rrl.scores(CLEAN), vae.scores(CLEAN)), reps)
     if ea is None or eb is None or d is None:
         return []
     budgets, budget_note, _ = _budgets(rrl, vae)
     why = "" if _learns(ea) or _learns(eb) else f"neither learns (< {STRUGGLE:g}%): nothing to beat"
-    verdict, note = _gated(_sign(d), why, _join(_pairing(d), budget_note))
+    verdict, note = _gated(_sign(d), why, _join(pairing_note(d), budget_note))
     return [ClaimRow("c", scope, CLEAN, f"{_label(rrl)} - {_label(vae)}, clean success (points)",
                      ((_label(rrl), ea), (_label(vae), eb), ("difference", d)), verdict, note,
                      informative=not why, why_not=why, budgets=budgets)]
@@ -325,20 +325,20 @@ def _claim_c(scope, rrl: _Group, vae: _Group, reps) -> list[ClaimRow]:
 def _claim_d(scope, rrl: _Group, ferm: _Group, reps) -> list[ClaimRow]:
     rows = []
     rc, fc = rrl.scores(CLEAN), ferm.scores(CLEAN)
-    erc, efc = _estimate(rc, reps), _estimate(fc, reps)
+    erc, efc = estimate_of(rc, reps), estimate_of(fc, reps)
     if erc is None or efc is None:
         return rows
     budgets, budget_note, _ = _budgets(rrl, ferm)
     weak = [_label(g) for g, e in ((rrl, erc), (ferm, efc)) if not _learns(e)]
     why = f"{' and '.join(weak)} does not learn on clean (< {STRUGGLE:g}%): nothing to lose" if weak else ""
     for cond in VISUAL_DISTRACTORS:
-        r_drop, f_drop = _minus(rrl.scores(cond), rc), _minus(ferm.scores(cond), fc)
-        er, ef = _estimate(r_drop, reps), _estimate(f_drop, reps)
-        d = _estimate(_minus(r_drop, f_drop), reps)
+        r_drop, f_drop = paired_minus(rrl.scores(cond), rc), paired_minus(ferm.scores(cond), fc)
+        er, ef = estimate_of(r_drop, reps), estimate_of(f_drop, reps)
+        d = estimate_of(paired_minus(r_drop, f_drop), reps)
         if er is None or ef is None or d is None:
             continue
-        verdict, note = _gated(_sign(d), why, _join(f"clean: {_label(rrl)} {_show(erc, '')}, {_label(ferm)} "
-                                                    f"{_show(efc, '')}", _pairing(d), budget_note))
+        verdict, note = _gated(_sign(d), why, _join(f"clean: {_label(rrl)} {show_estimate(erc, '')}, {_label(ferm)} "
+                                                    f"{show_estimate(efc, '')}", pairing_note(d), budget_note))
         rows.append(ClaimRow("d", scope, cond, f"change from clean (points); difference > 0: {_label(rrl)} loses less",
                              ((f"{_label(rrl)} change", er), (f"{_label(ferm)} change", ef), ("difference", d)),
                              verdict, note, part=cond, informative=not why, why_not=why, budgets=budgets))
@@ -355,9 +355,9 @@ def _claim_e(scope, rrl: _Group, ferm: _Group, reps) -> list[ClaimRow]:
     budgets, budget_note, _ = _budgets(rrl, ferm)
     ms = {lab: {s: {0: 1000.0 * c.learning_s / c.env_steps} for s, c in cs.items()} for lab, cs in
           ((_label(rrl), cr), (_label(ferm), cf))}
-    er, ef = _estimate(ms[_label(rrl)], reps), _estimate(ms[_label(ferm)], reps)
+    er, ef = estimate_of(ms[_label(rrl)], reps), estimate_of(ms[_label(ferm)], reps)
     rows = []
-    d = _estimate(_minus(ms[_label(ferm)], ms[_label(rrl)]), reps)
+    d = estimate_of(paired_minus(ms[_label(ferm)], ms[_label(rrl)]), reps)
     if d is not None:
         every = {lab: np.mean([1000.0 * c.train_total_s / c.env_steps for c in cs.values()])
                  for lab, cs in ((_label(rrl), cr), (_label(ferm), cf))}
@@ -432,7 +432,7 @@ def _overall(claim: str, rows: list[ClaimRow], rrl_names: list[str], missing: di
 
 def check_claims(results: dict, costs: list[RunCost], reps: int = REPS) -> list[ClaimRow]:
     """Overall row first, then one row per task (and distractor / measure), for claims a-e."""
-    scopes = _scopes(results, costs)
+    scopes = method_scopes(results, costs)
     profiles = {p for _, p, _ in scopes}
     per: dict[str, list[ClaimRow]] = {c: [] for c in CLAIMS}
     missing: dict[str, dict[str, list[str]]] = {c: {} for c in CLAIMS}

@@ -5,6 +5,7 @@ and `leaderboard add` read; both also accept a raw suite results.json and aggreg
 """
 from __future__ import annotations
 
+from rrl_bench.report.ablation import ablation_rows
 from rrl_bench.report.aggregate import Aggregate, aggregate
 from rrl_bench.report.claims import check_claims
 from rrl_bench.report.cost import RunCost, suite_costs
@@ -58,6 +59,7 @@ def build(results: dict, store_root, reps: int = 2000) -> tuple[dict, Aggregate,
         "excluded": list(agg.excluded), "failures": dict(results.get("failures") or {}),
         "sources": list(results.get("sources") or []),
         "claims": [c.to_dict() for c in check_claims(results, costs, reps=reps)],
+        "ablations": [a.to_dict() for a in ablation_rows(results, costs, reps=reps)],
     }
     return summary, agg, costs
 

@@ -162,6 +162,25 @@ def claims_table(summary: dict) -> Table:
                  ("claim", "paper", "scope", "measured [95% CI]", "verdict", "informative", "note"), tuple(rows))
 
 
+def ablation_table(summary: dict) -> Table:
+    rows = []
+    for a in summary["ablations"]:
+        t = a["text"]
+        clean = a["condition"] == "clean"
+        share = "-" if a["share"] is None else f"{100 * a['share']:.0f}%"
+        rows.append((a["task"], f"{a['variant']} vs {a['reference']}", condition_label(a["condition"]),
+                     t["reference_value"], t["variant_value"], t["difference"], "" if clean else share, a["pairing"]))
+    changes = "; ".join(sorted({f"{a['variant']}: {a['change']}" for a in summary["ablations"]}))
+    return Table("ablations", "Ablations: a variant beside the method it changes",
+                 "clean rows: success of the reference and the variant, and the variant's clean cost (variant - "
+                 "reference); other rows: each method's change from its own clean, and d = the variant's change - "
+                 "the reference's (positive: the variant loses less), with the share of the reference's drop that d "
+                 "is. Mean over seeds [95% two-stage bootstrap interval], paired by training seed and evaluation "
+                 f"episode (rrl_bench/report/ablation.py). {changes}.",
+                 ("task", "variant", "condition", "reference", "variant", "difference", "share of drop removed",
+                  "pairing"), tuple(rows))
+
+
 def _measured_claims(summary: dict) -> bool:
     return any(c["verdict"] != "not measured" for c in summary.get("claims") or [])
 
@@ -212,6 +231,8 @@ def all_tables(summary: dict) -> list[Table]:
     tables.append(scores_table(summary))
     if summary["robustness"]:
         tables.append(robustness_table(summary))
+    if summary.get("ablations"):
+        tables.append(ablation_table(summary))
     if summary.get("sweeps"):
         tables.append(sweep_table(summary))
     if summary["iqm"]:
