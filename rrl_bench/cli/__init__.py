@@ -7,6 +7,7 @@ import sys
 
 import click
 
+from rrl_bench.core.profiles import PROFILES
 from rrl_bench.util.files import is_store_error
 from rrl_bench.cli.errors import InputError, or_fail  # noqa: F401 (InputError: the commands' error type)
 
@@ -71,7 +72,7 @@ def main():
 
 @main.command()
 @click.option("--suite", "suite_name", required=True, help="shipped suite name (see `list suites`) or path to a .toml")
-@click.option("--profile", default=None, help="override the suite's budget profile: smoke | quick | paper")
+@click.option("--profile", default=None, help="override the suite's budget profile: " + " | ".join(PROFILES))
 @click.option("--workers", default="auto", show_default=True,
               help="parallel runs on this machine (process pool); auto: one per core, at most one per 2 GiB of RAM")
 @click.option("--store", default="runs", show_default=True, help="run store directory (may be a shared filesystem)")

@@ -2,7 +2,7 @@
 
     name = "smoke"
     description = "..."
-    profile = "smoke"                      # smoke | quick | paper
+    profile = "smoke"                      # smoke | quick | cpu | paper
     tasks = ["adroit/door"]
     methods = ["random"]
     seeds = [0]
