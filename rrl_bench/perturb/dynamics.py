@@ -17,7 +17,7 @@ scene was compiled with (restored at every reset, Scene.restore), so nothing acc
                    kept (inertia x factor^2), so it is orthogonal to object-mass. Only objects
                    made of primitive geoms can be resized at runtime (a mesh is compiled into
                    its collision data): a task without one (robosuite pick-place-can) says so
-                   in one line when the condition is built.
+                   in one line when the condition is bound (a suite's preflight binds it first).
 Apart from object-size, nothing here is drawn by the renderer, so at reset the frames equal
 clean's (tested; object-size changes the objects' pixels only); after a
 mass change the model's derived constants (subtree masses, inverse weights) are recomputed with

@@ -28,6 +28,7 @@ class Kind:
     impl: type
     family: str  # one of FAMILIES
     moving: bool = False  # changes every step (impl.on_step), not only at reset
+    task_dependent: bool = False  # some tasks lack what it changes: binding it there raises (preflight checks)
 
     @property
     def visual(self) -> bool:
@@ -47,11 +48,11 @@ KINDS: dict[str, Kind] = {k.name: k for k in [
     Kind("moving_light", MovingLightParams, MovingLight, "visual", moving=True),
     Kind("camera_jitter", CameraJitterParams, CameraJitter, "visual", moving=True),
     Kind("moving_object", MovingObjectParams, MovingObject, "visual", moving=True),
-    Kind("moving_background", MovingBackgroundParams, MovingBackground, "visual", moving=True),
+    Kind("moving_background", MovingBackgroundParams, MovingBackground, "visual", moving=True, task_dependent=True),
     Kind("sensor_noise", SensorNoiseParams, SensorNoise, "sensor"),
     Kind("sensor_dropout", SensorDropoutParams, SensorDropout, "sensor"),
     Kind("object_mass", ObjectMassParams, ObjectMass, "dynamics"),
     Kind("object_friction", ObjectFrictionParams, ObjectFriction, "dynamics"),
     Kind("joint_damping", JointDampingParams, JointDamping, "dynamics"),
-    Kind("object_size", ObjectSizeParams, ObjectSize, "dynamics"),
+    Kind("object_size", ObjectSizeParams, ObjectSize, "dynamics", task_dependent=True),
 ]}
