@@ -2,7 +2,7 @@
 
 A variant is a built-in method that changes one thing of another (VARIANTS) or a method
 defined from a base (a suite's [[method]] table, MethodSpec.base). Where both were run on a
-task, each condition gets a row: clean, the two methods' clean success and the variant's clean
+task, each condition gets a row, on the training seeds both have: clean, the two methods' clean success and the variant's clean
 cost (variant - reference); every other condition, each method's change from its own clean
 (condition - clean) and the drop the variant removes, d = variant's change - reference's
 change (positive: the variant loses less), with the share of the reference's drop that d is.
@@ -54,6 +54,10 @@ def variant_pairs(results: dict) -> dict[str, tuple[str, str]]:
     return pairs
 
 
+def _on(per_seed: dict, seeds: set) -> dict:
+    return {k: x for k, x in per_seed.items() if k in seeds}
+
+
 def ablation_rows(results: dict, costs: list[RunCost], reps: int = REPS) -> list[AblationRow]:
     pairs = variant_pairs(results)
     rows = []
@@ -62,14 +66,15 @@ def ablation_rows(results: dict, costs: list[RunCost], reps: int = REPS) -> list
             if variant not in groups or reference not in groups:
                 continue
             v, r = groups[variant], groups[reference]
-            vc, rc = v.scores(CLEAN), r.scores(CLEAN)
+            seeds = set(v.runs) & set(r.runs)  # every figure on the seeds both have: the columns match d
+            vc, rc = _on(v.scores(CLEAN), seeds), _on(r.scores(CLEAN), seeds)
             label = task + (f" ({setting})" if setting else "")
             ev, er, d = estimate_of(vc, reps), estimate_of(rc, reps), estimate_of(paired_minus(vc, rc), reps)
             if ev is None or er is None or d is None:
                 continue
             rows.append(AblationRow(label, variant, reference, change, CLEAN, er, ev, d, None, pairing_note(d)))
             for cond in (c for c in results["conditions"] if c != CLEAN):
-                r_drop, v_drop = paired_minus(r.scores(cond), rc), paired_minus(v.scores(cond), vc)
+                r_drop, v_drop = paired_minus(_on(r.scores(cond), seeds), rc), paired_minus(_on(v.scores(cond), seeds), vc)
                 er, ev, d = estimate_of(r_drop, reps), estimate_of(v_drop, reps), estimate_of(paired_minus(v_drop, r_drop), reps)
                 if er is None or ev is None or d is None:
                     continue
