@@ -21,7 +21,7 @@ def _cell(row: dict | None) -> str:
 
 def section(res: dict) -> str:
     scores = {(r["task"], r["method"], r["condition"]): r for r in res["scores"]}
-    conditions = list(res["conditions"])
+    conditions = [c for c in res["conditions"] if "@" not in c]  # sweep levels: the report's sweep table
     pairs = sorted({(t, m) for t, m, _ in scores}, key=lambda tm: (res["tasks"].index(tm[0]),
                                                                    res["methods"].index(tm[1])))
     done = len({(r["task"], r["method"], seed) for r in res["scores"] for seed in r.get("per_seed", {})})
