@@ -92,3 +92,14 @@ def test_the_readme_states_the_checked_in_reference_results(load_script):
     readme = (repo / "README.md").read_text()
     assert f"{mod.BEGIN}\n{mod.section(results)}\n{mod.END}" in readme, \
         "README's reference results are stale: run python scripts/reference_readme.py"
+
+
+def test_the_store_readme_lists_every_checked_in_run(load_script):
+    """reports/reference/README.md's run table is what scripts/reference_readme.py writes from the store."""
+    mod = load_script("reference_readme")
+    body = mod.runs_section(REFERENCE)
+    assert f"{mod.RUNS_BEGIN}\n{body}\n{mod.RUNS_END}" in (REFERENCE / "README.md").read_text(), \
+        "reports/reference/README.md's run table is stale: run python scripts/reference_readme.py"
+    done = {d.name for d in (REFERENCE / "_store").iterdir() if (d / "status.json").exists()}
+    listed = {line.split("`")[1] for line in body.splitlines() if line.startswith("| `")}
+    assert listed and listed <= done
