@@ -82,8 +82,9 @@ _TABLE: dict[tuple[str, str], tuple[dict[str, int], dict]] = {
                             dict(learning_starts=200, batch_size=128, n_demos=10, checkpoint_every=500, log_every=200)),
     ("quick", "state"): ({"dmc": 5_000, "*": 10_000}, dict(checkpoint_every=2_500, log_every=500)),
     # cpu: the paper's 25 demos and CURL warm-up, the quick profile's small crops (README: Profiles).
-    # Adroit gets 40k steps, the most that fits ~2.5 h on a 2-core box beside a second run
-    # ([ferm]: 20k steps were 43-92 min there and sampled no hammer success in 19 of 20 rows);
+    # Adroit gets 40k steps: ~2.5 h beside a second run on the slowest day measured on the 2-core
+    # box (20k steps took 43-92 min there, 110-275 s per 1k steps) ([ferm]: at 20k, hammer
+    # sampled no success in 19 of 20 rows);
     # the per-step maths (crop, batch, update ratio) is unchanged, so the first 20k steps are
     # the old runs' budget and the two curves compare directly.
     ("cpu", "pixels"): ({"dmc": 20_000, "adroit": 40_000, "*": 20_000},
