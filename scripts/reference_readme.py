@@ -18,6 +18,9 @@ import json
 import time
 from pathlib import Path
 
+from rrl_bench.report.cost import train_phases
+from rrl_bench.report.load import read_curve
+
 BEGIN, END = "<!-- reference-results:begin -->", "<!-- reference-results:end -->"
 RUNS_BEGIN, RUNS_END = "<!-- reference-runs:begin -->", "<!-- reference-runs:end -->"
 
@@ -84,11 +87,16 @@ def runs_section(store: Path) -> str:
         status = json.loads((run_dir / "status.json").read_text())
         prov = json.loads((run_dir / "provenance.json").read_text())
         finished = time.strftime("%Y-%m-%d", time.gmtime(status["finished"])) if status.get("finished") else "-"
+        # the curve's own seconds, as the report's cost table: a resumed run's status holds its last segment only
+        seconds = train_phases(read_curve(store, run.get("curve")))[1]
+        segments = run_dir / "train" / "segments.json"
+        resumed = segments.exists() and len(json.loads(segments.read_text())) > 1
         lines.append(f"| `{rid}` | {', '.join(run['suites'])} | {run['task']} | {run['method']} | {run['seed']} | "
-                     f"{finished} | {_machine(prov)} | {_layout(prov)} | {status.get('last_train_seconds', 0):.0f} | "
+                     f"{finished} | {_machine(prov)} | {_layout(prov)} | {seconds:.0f}{' (resumed)' if resumed else ''} | "
                      f"{_policy(run_dir)} |")
     lines.insert(0, f"{len(asked) - len(missing)} runs in, {len(missing)} asked for and not yet made. Training "
-                    "seconds are the run's own wall clock, whatever else the machine ran (the notes above say what).\n")
+                    "seconds are the learning curve's (the report's cost table's), whatever else the machine ran (the notes above "
+                    "say what).\n")
     if missing:
         lines += ["", "Not yet made: " + "; ".join(missing) + "."]
     return "\n".join(lines)
