@@ -59,8 +59,8 @@ def _machine(prov: dict) -> str:
 
 def _layout(prov: dict) -> str:
     sp = prov.get("sampler")
-    if not sp:
-        return "not recorded"
+    if not sp:  # SAC steps one env in its own loop: it has no sampler layout
+        return "one env (SAC)" if str(prov.get("algorithm", "")).startswith("sac") else "not recorded"
     return sp["kind"] + (f", {sp['workers']} workers" if sp.get("workers") else "")
 
 
