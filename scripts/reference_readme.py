@@ -92,11 +92,11 @@ def runs_section(store: Path) -> str:
         segments = run_dir / "train" / "segments.json"
         resumed = segments.exists() and len(json.loads(segments.read_text())) > 1
         lines.append(f"| `{rid}` | {', '.join(run['suites'])} | {run['task']} | {run['method']} | {run['seed']} | "
-                     f"{finished} | {_machine(prov)} | {_layout(prov)} | {seconds:.0f}{' (resumed)' if resumed else ''} | "
-                     f"{_policy(run_dir)} |")
+                     f"{finished} | {_machine(prov)} | {_layout(prov)} | "
+                     f"{seconds:.0f}{' (resumed)' if resumed else ''} | {_policy(run_dir)} |")
     lines.insert(0, f"{len(asked) - len(missing)} runs in, {len(missing)} asked for and not yet made. Training "
-                    "seconds are the learning curve's (the report's cost table's), whatever else the machine ran (the notes above "
-                    "say what).\n")
+                    "seconds are the learning curve's (the report's cost table's), whatever else the machine "
+                    "ran (the notes above say what).\n")
     if missing:
         lines += ["", "Not yet made: " + "; ".join(missing) + "."]
     return "\n".join(lines)
