@@ -19,7 +19,7 @@ _LAZY = {
     "compare": ("rrl_bench.cli.report", "compare", "CI regression gate against a baseline results.json"),
     "leaderboard": ("rrl_bench.cli.report", "leaderboard", "add to and show leaderboard.csv"),
     "saliency": ("rrl_bench.cli.saliency", "cli", "Grad-CAM and guided-backprop maps under each condition"),
-    "store": ("rrl_bench.cli.store", "cli", "maintain a run store (migrate: re-key runs made before run identities)"),
+    "store": ("rrl_bench.cli.store", "cli", "maintain a run store (migrate: re-key runs made before run identities; import: copy finished runs in)"),
     "evaluate": ("rrl_bench.cli.evaluate", "evaluate", "evaluate kept policies under new conditions (no retraining)"),
 }
 _BENCH = {

@@ -34,3 +34,24 @@ def migrate(root, renames):
     except FileNotFoundError as exc:
         raise click.ClickException(str(exc)) from None
     click.echo(report.summary())
+
+
+@cli.command("import")
+@click.argument("source", metavar="SRC", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.option("--into", "dest", required=True, type=click.Path(file_okay=False, path_type=Path),
+              help="the store that receives the runs (e.g. reports/reference)")
+@click.option("--run", "run_ids", multiple=True, metavar="ID", help="a run id to import (repeatable; default: every finished run)")
+def import_(source, dest, run_ids):
+    """Copy finished runs' kept files (spec, identity, status, provenance, policy, curve, evaluation
+    records; no checkpoints) from SRC into another store. A rerun of a run that has no policy
+    takes its place, the earlier files kept under superseded/; a different training of the same
+    id is left alone. Then `rrl-bench run --suite S --store DEST --collect-only` updates results.json."""
+    from rrl_bench.run.import_runs import RunImportError, import_runs
+
+    try:
+        report = import_runs(source, dest, list(run_ids) or None, echo=click.echo)
+    except RunImportError as exc:
+        raise click.ClickException(str(exc)) from None
+    click.echo(report.summary())
+    if report.conflicts:
+        raise SystemExit(1)
