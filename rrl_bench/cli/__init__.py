@@ -92,22 +92,31 @@ def main():
               help="train and evaluate nothing: write results.json from the runs already in the store "
                    "(a suite made in pieces; unfinished runs are listed with their status)")
 @click.option("--quiet", is_flag=True, help="no progress bars")
+@click.option("--task", "tasks", multiple=True, help="train and evaluate only this task of the suite (repeatable)")
+@click.option("--method", "methods", multiple=True, help="only this method of the suite (repeatable)")
+@click.option("--seed", "seeds", multiple=True, type=int, help="only this seed of the suite (repeatable); "
+              "results.json still lists the whole suite, the runs not in the store as missing")
 def run(suite_name, profile, workers, store, encoder_weights, offline, executor, address, cpus_per_run,
-        gpus_per_run, retries, no_report, collect_only, quiet):
+        gpus_per_run, retries, no_report, collect_only, quiet, tasks, methods, seeds):
     """Train and evaluate every run of a suite; finished runs are skipped, killed ones resume."""
+    from dataclasses import replace
+
     from rrl_bench.run import preflight
     from rrl_bench.run.executor import parse_workers, run_suite
-    from rrl_bench.run.suites import load_suite
+    from rrl_bench.run.suites import RunSelection, load_suite
 
     suite = or_fail(lambda: load_suite(suite_name, profile))
+    selection = or_fail(lambda: RunSelection(tasks, methods, seeds).check(suite))
     workers = or_fail(lambda: parse_workers(workers))
-    if not collect_only:
-        or_fail(lambda: preflight.check(suite, encoder_weights, executor, offline=offline))
+    if not collect_only:  # what would be trained: the selected part of the grid
+        part = replace(suite, tasks=tuple(t for t in suite.tasks if not tasks or t in tasks),
+                       methods=tuple(m for m in suite.methods if not methods or m in methods))
+        or_fail(lambda: preflight.check(part, encoder_weights, executor, offline=offline))
     options = {}
     if executor == "ray":
         options = {"address": address, "cpus_per_run": cpus_per_run, "gpus_per_run": gpus_per_run, "retries": retries}
     out = run_suite(suite, store, workers, encoder_weights, executor, progress=not quiet, collect_only=collect_only,
-                    **options)
+                    selection=selection, **options)
     results = json.loads(out.read_text())
     click.echo(f"results: {out}")
     for run_id, err in results["failures"].items():

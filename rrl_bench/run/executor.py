@@ -28,7 +28,7 @@ from rrl_bench.run.runner import collect, run_one
 from rrl_bench.run.shared_inputs import prepare
 from rrl_bench.core.store import RunSpec, RunStore
 from rrl_bench.util.files import atomic_write_json, is_store_error
-from rrl_bench.run.suites import Suite, define_methods
+from rrl_bench.run.suites import RunSelection, Suite, define_methods
 
 
 def run_weights(encoder: str | None, encoder_weights: str) -> str:
@@ -210,14 +210,17 @@ def parse_workers(value: str | int) -> int:
 
 
 def run_suite(suite: Suite, store_root: str = "runs", workers: int = 1, encoder_weights: str = "imagenet",
-              executor: str = "local", progress: bool = True, collect_only: bool = False, **executor_options) -> Path:
-    """Run what is not done yet (nothing with collect_only) and write the suite's results.json."""
+              executor: str = "local", progress: bool = True, collect_only: bool = False,
+              selection: RunSelection = RunSelection(), **executor_options) -> Path:
+    """Run what is not done yet of the selected runs (nothing with collect_only) and write the
+    whole suite's results.json."""
     store = RunStore(store_root)
     specs = expand(suite, encoder_weights)
+    chosen = [s for s in specs if selection.selects(s.task, s.method, s.seed)]
     conditions = list(suite.conditions)
-    todo = [] if collect_only else [s for s in specs if not store.is_done(s, conditions, suite.eval_episodes)]
-    board = ProgressBoard(len(specs), enabled=progress)
-    board.overall.update(len(specs) - len(todo))
+    todo = [] if collect_only else [s for s in chosen if not store.is_done(s, conditions, suite.eval_episodes)]
+    board = ProgressBoard(len(chosen), enabled=progress)
+    board.overall.update(len(chosen) - len(todo))
     workers = max(1, min(parse_workers(workers), len(todo)))
     t0 = time.time()
     try:

@@ -94,6 +94,30 @@ class Suite:
                 **({"defined_methods": {m.id: m.definition() for m in self.defined}} if self.defined else {})}
 
 
+@dataclass(frozen=True)
+class RunSelection:
+    """The part of a suite's grid to train and evaluate now (`run --task/--method/--seed`; empty:
+    all of it). results.json still covers the whole suite, so a suite made one run at a time
+    reads as a suite, with the runs not yet in the store listed as missing."""
+
+    tasks: tuple[str, ...] = ()
+    methods: tuple[str, ...] = ()
+    seeds: tuple[int, ...] = ()
+
+    def check(self, suite: Suite) -> "RunSelection":
+        for what, asked, grid in (("task", self.tasks, suite.tasks), ("method", self.methods, suite.methods),
+                                  ("seed", self.seeds, suite.seeds)):
+            unknown = [a for a in asked if a not in grid]
+            if unknown:
+                raise SuiteError(f"{suite.path}: {what} {', '.join(map(str, unknown))} is not in suite "
+                                 f"{suite.name} (its {what}s: {', '.join(map(str, grid))})")
+        return self
+
+    def selects(self, task: str, method: str, seed: int) -> bool:
+        return ((not self.tasks or task in self.tasks) and (not self.methods or method in self.methods)
+                and (not self.seeds or seed in self.seeds))
+
+
 def define_methods(suite: Suite) -> Suite:
     """Make the suite's [[method]] definitions known to this process (expand does it; workers get
     them from the executor)."""

@@ -36,6 +36,27 @@ def test_collect_only_writes_results_from_the_store_and_trains_nothing(tmp_path,
     assert [r["status"] for r in runs] == ["done", "done", "new"] and json.loads(out.read_text())["runs_executed"] == 0
 
 
+def test_run_with_a_seed_and_method_trains_only_that_run_and_results_list_the_whole_suite(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from rrl_bench.cli import main
+
+    suite_file = tmp_path / "s.toml"
+    suite_file.write_text('name = "s"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\nmethods = ["random", "NPG(State)"]\n'
+                          'seeds = [0, 1]\nconditions = ["clean"]\neval_episodes = 1\n')
+    store = tmp_path / "runs"
+    out = CliRunner().invoke(main, ["run", "--suite", str(suite_file), "--store", str(store), "--method", "random",
+                                    "--seed", "1", "--no-report", "--quiet", "--workers", "1"])
+    assert out.exit_code == 0, out.output
+    runs = json.loads((store / "s-smoke" / "results.json").read_text())["runs"]
+    assert [(r["method"], r["seed"], r["status"]) for r in runs] == [
+        ("random", 0, "new"), ("random", 1, "done"), ("NPG(State)", 0, "new"), ("NPG(State)", 1, "new")]
+    bad = CliRunner().invoke(main, ["run", "--suite", str(suite_file), "--store", str(store), "--seed", "7"])
+    assert bad.exit_code == 2 and "seed 7 is not in suite s (its seeds: 0, 1)" in bad.output
+
+
 def test_a_run_records_the_machine_it_trained_on_and_the_cost_row_names_it(tmp_path):
     import json
     import os
