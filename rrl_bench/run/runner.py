@@ -13,7 +13,7 @@ import traceback
 
 from rrl_bench.core.context import RunContext
 from rrl_bench.run.evaluate import evaluate, score
-from rrl_bench.run.policies import export_policy
+from rrl_bench.run.policies import export_policy, load_policy, policy_path
 from rrl_bench.run.shared_inputs import RadSourceInput, shared_inputs
 from rrl_bench.run.trainers import trainer_for
 from rrl_bench.core.methods import get_method
@@ -39,6 +39,8 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
     store = RunStore(store_root)
     before = store.status(spec)  # a finished run keeps its training record; new conditions only add evaluations
     was_done = before.get("state") == "done" and (store.run_dir(spec) / "provenance.json").exists()
+    if was_done:
+        _check_can_evaluate(store.run_dir(spec), spec)  # before begin(): the run stays 'done' if not
     run_dir = store.begin(spec, identity=_identity_of(spec))
     method, task, profile = get_method(spec.method), get_task(spec.task), PROFILES[spec.profile]
     sources = [n.spec for n in shared_inputs(spec) if isinstance(n, RadSourceInput)]
@@ -48,7 +50,10 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
     segment = None if was_done else segments.begin(run_dir, machine(), threads)
     try:
         t0 = time.perf_counter()
-        agent = trainer_for(method)(ctx)  # trainers resume from their own checkpoints
+        # a finished run is evaluated through its kept policy (no training file needed); else the
+        # trainer resumes from its own checkpoints, or loads its final one
+        kept = policy_path(run_dir)
+        agent = load_policy(kept, device) if was_done and kept.is_file() else trainer_for(method)(ctx)
         train_seconds = time.perf_counter() - t0
         history = [] if segment is None else segments.end(run_dir, segment, "trained", train_seconds,
                                                           (agent.provenance() or {}).get("sampler"))
@@ -97,6 +102,20 @@ def evaluate_into_store(store: RunStore, spec: RunSpec, agent, condition: str, e
     summary = stamp(summary, condition, seeds, reads_state(spec.method))
     atomic_write_json(path, summary)
     return summary
+
+
+class NeedsRetraining(RuntimeError):
+    """A finished run asked for a new condition that has neither a kept policy nor its final checkpoint."""
+
+
+def _check_can_evaluate(run_dir, spec: RunSpec) -> None:
+    # trainers name their final state train/final* (DAPG final.pt, the SAC family final.json);
+    # without it and without a policy the trainer would silently train the run again in place
+    if policy_path(run_dir).is_file() or any((run_dir / "train").glob("final*")):
+        return
+    raise NeedsRetraining(f"{spec.label} ({spec.run_id}) finished before policies were kept and its final checkpoint "
+                          "is gone, so it cannot be evaluated under a new condition without training it again: "
+                          "train it in another store and bring it in with `rrl-bench store import`")
 
 
 def _identity_of(spec: RunSpec) -> dict | None:

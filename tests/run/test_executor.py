@@ -104,3 +104,33 @@ def test_a_sweep_added_to_a_finished_run_evaluates_without_retraining(tmp_path):
     assert len({tuple(s) for s in seeds.values()}) == 1  # every level on the same episode seeds
     level0 = run["conditions"]["sensor-noise@0"]  # strength 0 does nothing
     assert [e["return"] for e in level0["episodes"]] == [e["return"] for e in run["conditions"]["clean"]["episodes"]]
+
+
+def test_a_finished_run_without_training_files_is_evaluated_from_its_policy_or_refused(tmp_path, monkeypatch):
+    import json
+    import shutil
+
+    from rrl_bench.run import executor, runner
+    from rrl_bench.run.suites import load_suite
+
+    suite_file = tmp_path / "s.toml"
+    suite_file.write_text('name = "s"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\nmethods = ["DAPG(State)"]\n'
+                          'seeds = [0]\nconditions = ["clean"]\neval_episodes = 2\n')
+    executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
+    (run_dir,) = (tmp_path / "runs" / "_store").iterdir()
+    curve = (run_dir / "train" / "curve.csv").read_text()
+    for p in (run_dir / "train").iterdir():  # a committed store keeps the curve and the policy only
+        if p.name != "curve.csv":
+            shutil.rmtree(p) if p.is_dir() else p.unlink()
+    monkeypatch.setattr(runner, "trainer_for", lambda m: pytest.fail("a finished run was trained again"))
+    suite_file.write_text(suite_file.read_text().replace('["clean"]', '["clean", "sensor-noise"]'))
+    (run,) = json.loads(executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
+                        .read_text())["runs"]
+    assert list(run["conditions"]) == ["clean", "sensor-noise"] and (run_dir / "train" / "curve.csv").read_text() == curve
+
+    (run_dir / "policy.safetensors").unlink()  # a run trained before policies were kept
+    suite_file.write_text(suite_file.read_text().replace('"sensor-noise"]', '"sensor-noise", "object-color"]'))
+    results = json.loads(executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False).read_text())
+    (err,) = results["failures"].values()
+    assert "finished before policies were kept" in err and "store import" in err
+    assert json.loads((run_dir / "status.json").read_text())["state"] == "done"
