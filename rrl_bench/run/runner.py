@@ -70,7 +70,9 @@ def run_one(spec: RunSpec, conditions: list[str], eval_episodes: int, store_root
             # the torch device first: state policies and the SAC family do not name it, encoders do
             atomic_write_json(run_dir / "provenance.json", {"device": device, **agent.provenance(), "machine": machine(),
                                                             **segments.code_origin(), "segments": history})
-            store.set_status(spec, "done", finished=time.time(), last_train_seconds=train_seconds, error=None)
+            # last_train_seconds: this segment; train_seconds: every segment of a resumed run
+            store.set_status(spec, "done", finished=time.time(), last_train_seconds=train_seconds,
+                             train_seconds=round(sum(s.get("seconds") or 0.0 for s in history), 3), error=None)
     except BaseException as exc:
         if segment is not None:  # died training: the segment stays on record for the resumed run
             segments.end(run_dir, segment, "failed" if isinstance(exc, Exception) else "interrupted",

@@ -134,3 +134,36 @@ def test_a_finished_run_without_training_files_is_evaluated_from_its_policy_or_r
     (err,) = results["failures"].values()
     assert "finished before policies were kept" in err and "store import" in err
     assert json.loads((run_dir / "status.json").read_text())["state"] == "done"
+
+
+def test_a_run_that_failed_once_keeps_both_training_segments_and_their_total(tmp_path, monkeypatch):
+    import json
+
+    from rrl_bench.run import executor, runner
+    from rrl_bench.run.suites import load_suite
+
+    suite_file = tmp_path / "s.toml"
+    suite_file.write_text('name = "s"\nprofile = "smoke"\ntasks = ["mjrl/reacher"]\nmethods = ["DAPG(State)"]\n'
+                          'seeds = [0]\nconditions = ["clean"]\neval_episodes = 1\n')
+    real = runner.trainer_for
+
+    def dies(method):
+        def train(ctx):
+            import time
+
+            time.sleep(0.05)
+            raise RuntimeError("killed")
+        return train
+
+    monkeypatch.setattr(runner, "trainer_for", dies)
+    first = json.loads(executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False).read_text())
+    assert "killed" in next(iter(first["failures"].values()))
+    monkeypatch.setattr(runner, "trainer_for", real)
+    executor.run_suite(load_suite(str(suite_file)), tmp_path / "runs", progress=False)
+    (run_dir,) = (tmp_path / "runs" / "_store").iterdir()
+    segments = json.loads((run_dir / "train" / "segments.json").read_text())
+    assert [s["outcome"] for s in segments] == ["failed", "trained"] and segments[0]["seconds"] >= 0.05
+    assert json.loads((run_dir / "provenance.json").read_text())["segments"] == segments
+    status = json.loads((run_dir / "status.json").read_text())
+    assert status["last_train_seconds"] < status["train_seconds"]
+    assert abs(status["train_seconds"] - sum(s["seconds"] for s in segments)) < 1e-3
