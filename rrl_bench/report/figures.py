@@ -329,7 +329,7 @@ def sweeps(agg: Aggregate) -> Figure | None:
             c = colours[r.key.method_label]
             ax.errorbar(xs, ys, yerr=err, color=c, marker="o", ms=3, capsize=2, lw=1.2,
                         label=f"{r.key.method_label}: " + (f"half at {r.half_text()}" if r.half_strength is not None
-                                                           else "half not reached" if r.defined else "no half (ref <= 0)"))
+                                                           else "half not reached" if r.defined else "no half (ref < 20%)"))
             if r.half_strength is not None:
                 ax.axvline(r.half_strength, color=c, ls=":", lw=1)
         ax.set_title(f"{task}: {factor}", fontsize=9)

@@ -6,7 +6,8 @@ reference score is the method's score at strength 0 when the sweep has that leve
 its `clean` score (drawn at strength 0). The half-score strength is where the curve,
 linear between levels, first falls to half the reference score: the first level at or
 below half, interpolated against the level before it; `None` ("not reached") when no level
-falls that far, and undefined when the reference score is not positive.
+falls that far, and undefined where the reference is not informative (below), since half of
+a success rate under 20% is one or two episodes.
 
 The normalised area is the area under the score-vs-strength curve (trapezoids between the
 levels) divided by the reference score times the strengths' span: 1 is no loss at any level,
@@ -54,7 +55,7 @@ class SweepRow:
     reference: str  # the condition whose score is the reference: factor@0 or clean
     points: tuple[tuple[float, Estimate], ...]  # (strength, score), ascending; the reference at 0
     half_strength: float | None
-    defined: bool  # False when the reference score is not positive (no half to lose)
+    defined: bool  # False when the reference is not informative (aggregate.informative_clean)
     area: Estimate | None = None  # normalised area under the curve (module docstring)
 
     @property
@@ -63,7 +64,7 @@ class SweepRow:
 
     def half_text(self) -> str:
         if not self.defined:
-            return "undefined (reference score <= 0)"
+            return "undefined (reference not informative)"
         return "not reached" if self.half_strength is None else f"{self.half_strength:.2f}"
 
     def to_dict(self) -> dict:
@@ -107,11 +108,11 @@ def sweep_rows(agg: Aggregate) -> list[SweepRow]:
                 continue
             points = tuple((s, levels[s].estimate) for s in sorted(levels))
             reference = points[0][1].mean
-            defined = reference > 0
-            half = half_score_strength([(s, e.mean) for s, e in points], reference) if defined else None
             metric = levels[0.0].metric
+            defined = informative_clean(reference, metric)
+            half = half_score_strength([(s, e.mean) for s, e in points], reference) if defined else None
             area = None
-            if informative_clean(reference, metric) and agg.per_episode:
+            if defined and agg.per_episode:
                 per = [list(agg.per_episode[(key, levels[s].condition)].values()) for s, _ in points]
                 x = aligned(per)
                 if x.shape[2]:

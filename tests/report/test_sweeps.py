@@ -25,9 +25,9 @@ def test_parse_level():
         assert parse_level(other) is None
 
 
-def _crafted(tmp_path, conditions, outcomes):
+def _crafted(tmp_path, conditions, outcomes, episodes=4):
     """One seed, four episodes; outcomes: {method: {condition: [success per episode]}}."""
-    path = make_suite(tmp_path, tasks=("adroit/door",), methods=tuple(outcomes), seeds=(0,), episodes=4,
+    path = make_suite(tmp_path, tasks=("adroit/door",), methods=tuple(outcomes), seeds=(0,), episodes=episodes,
                       conditions=conditions)
     results = json.loads(path.read_text())
     for run in results["runs"]:
@@ -55,6 +55,15 @@ def test_half_score_on_crafted_results(tmp_path):
     assert rows["FERM"].half_text().startswith("undefined")
 
 
+def test_a_reference_under_20_percent_has_no_half_score(tmp_path):
+    # 1 of 10 episodes at strength 0, none after: "half at" would be one episode's noise
+    outcomes = {"FERM": {"clean": [1] + [0] * 9, LEVELS[0]: [1] + [0] * 9, LEVELS[1]: [0] * 10, LEVELS[2]: [0] * 10}}
+    _, results = _crafted(tmp_path, ("clean", *LEVELS), outcomes, episodes=10)
+    (row,) = sweep_rows(aggregate(results, reps=200))
+    assert row.reference_score == pytest.approx(10.0)
+    assert not row.defined and row.half_strength is None and row.area is None
+
+
 def test_clean_is_the_reference_without_a_zero_level(tmp_path):
     outcomes = {"RRL": {"clean": [1, 1, 1, 1], LEVELS[1]: [1, 1, 0, 0], LEVELS[2]: [0, 0, 0, 0]}}
     _, results = _crafted(tmp_path, ("clean", *LEVELS[1:]), outcomes)
@@ -70,7 +79,7 @@ def test_report_draws_the_sweep_and_tabulates_it(tmp_path):
     assert (out / "figures" / "sweeps.png").stat().st_size > 1000
     summary = json.loads((out / "results.json").read_text())
     assert {r["method"]: r["half_score"] for r in summary["sweeps"]} == {
-        "RRL": "0.75", "DAPG(State)": "not reached", "FERM": "undefined (reference score <= 0)"}
+        "RRL": "0.75", "DAPG(State)": "not reached", "FERM": "undefined (reference not informative)"}
     md = (out / "report.md").read_text()
     assert "## Severity sweeps" in md and "| adroit/door | RRL | object-color | object-color@0 | 0.75 |" in md
 
