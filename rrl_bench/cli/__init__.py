@@ -99,8 +99,6 @@ def main():
 def run(suite_name, profile, workers, store, encoder_weights, offline, executor, address, cpus_per_run,
         gpus_per_run, retries, no_report, collect_only, quiet, tasks, methods, seeds):
     """Train and evaluate every run of a suite; finished runs are skipped, killed ones resume."""
-    from dataclasses import replace
-
     from rrl_bench.run import preflight
     from rrl_bench.run.executor import parse_workers, run_suite
     from rrl_bench.run.suites import RunSelection, load_suite
@@ -109,9 +107,7 @@ def run(suite_name, profile, workers, store, encoder_weights, offline, executor,
     selection = or_fail(lambda: RunSelection(tasks, methods, seeds).check(suite))
     workers = or_fail(lambda: parse_workers(workers))
     if not collect_only:  # what would be trained: the selected part of the grid
-        part = replace(suite, tasks=tuple(t for t in suite.tasks if not tasks or t in tasks),
-                       methods=tuple(m for m in suite.methods if not methods or m in methods))
-        or_fail(lambda: preflight.check(part, encoder_weights, executor, offline=offline))
+        or_fail(lambda: preflight.check(selection.narrow(suite), encoder_weights, executor, offline=offline))
     options = {}
     if executor == "ray":
         options = {"address": address, "cpus_per_run": cpus_per_run, "gpus_per_run": gpus_per_run, "retries": retries}

@@ -103,39 +103,45 @@ def _copy(src: Path, dest: Path, names: list[str]) -> None:
         shutil.copy2(src / name, dest / name)
 
 
-def import_run(src: Path, dest_store: Path, report: ImportReport) -> None:
+def _assemble(src: Path, dest_store: Path, names: list[str]) -> Path:
+    """The run's kept files in a temp folder beside its destination, ready to be renamed in."""
+    tmp = dest_store / "_store" / f".{src.name}.tmp-import"
+    shutil.rmtree(tmp, ignore_errors=True)
+    _copy(src, tmp, names)
+    return tmp
+
+
+def import_run(src: Path, dest_store: Path, report: ImportReport) -> str:
+    """Import one run; records it in `report` and returns what happened, in words."""
     rid = src.name
     check_source(src)
     dest = dest_store / "_store" / rid
     names = kept_files(src)
     if not dest.exists():
-        tmp = dest_store / "_store" / f".{rid}.tmp-import"
-        shutil.rmtree(tmp, ignore_errors=True)
-        _copy(src, tmp, names)
-        os.replace(tmp, dest)
+        os.replace(_assemble(src, dest_store, names), dest)
         report.copied.append(rid)
-        return
+        return "copied"
     if _same_training(src, dest):
         added = [n for n in names if n.startswith("eval/") and not (dest / n).exists()]
         _copy(src, dest, added)
-        if added:
-            report.merged[rid] = added
-        else:
+        if not added:
             report.unchanged.append(rid)
-        return
+            return "already there"
+        report.merged[rid] = added
+        return f"added {len(added)} evaluation record(s)"
     if (dest / POLICY).is_file() or not (src / POLICY).is_file():
-        report.conflicts[rid] = ("another training of this id is already there with its own policy"
-                                 if (dest / POLICY).is_file() else "the source has no policy to supersede it with")
-        return
+        why = ("another training of this id is already there with its own policy" if (dest / POLICY).is_file()
+               else "the source has no policy to supersede it with")
+        report.conflicts[rid] = why
+        return f"left alone: {why}"
     # a rerun of a run trained before policies were kept: it takes the run's place
-    tmp = dest_store / "_store" / f".{rid}.tmp-import"
-    shutil.rmtree(tmp, ignore_errors=True)
-    _copy(src, tmp, names)
+    tmp = _assemble(src, dest_store, names)
     earlier = tmp / "superseded" / _finished_stamp(dest)
     earlier.parent.mkdir(parents=True)
     os.replace(dest, earlier)  # a kill here leaves the earlier run inside the temp folder, not lost
     os.replace(tmp, dest)
     report.replaced.append(rid)
+    return "replaced a run without a policy (its files: superseded/)"
 
 
 def import_runs(src_store: Path | str, dest_store: Path | str, run_ids: list[str] | None = None,
@@ -164,18 +170,6 @@ def import_runs(src_store: Path | str, dest_store: Path | str, run_ids: list[str
     (dest_store / "_store").mkdir(parents=True, exist_ok=True)
     report = ImportReport()
     for d in dirs:
-        import_run(d, dest_store, report)
-        echo(f"{d.name}: {_outcome(report, d.name)}")
+        echo(f"{d.name}: {import_run(d, dest_store, report)}")
     return report
 
-
-def _outcome(report: ImportReport, rid: str) -> str:
-    if rid in report.copied:
-        return "copied"
-    if rid in report.replaced:
-        return "replaced a run without a policy (its files: superseded/)"
-    if rid in report.merged:
-        return f"added {len(report.merged[rid])} evaluation record(s)"
-    if rid in report.conflicts:
-        return f"left alone: {report.conflicts[rid]}"
-    return "already there"

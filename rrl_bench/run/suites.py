@@ -31,7 +31,7 @@ a plug-in encoder is built once then, to check that it gives features (N, D).
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from rrl_bench.core.methods import METHODS, MethodDefinitionError, MethodSpec, define, derive, find_method
@@ -112,6 +112,12 @@ class RunSelection:
                 raise SuiteError(f"{suite.path}: {what} {', '.join(map(str, unknown))} is not in suite "
                                  f"{suite.name} (its {what}s: {', '.join(map(str, grid))})")
         return self
+
+    def narrow(self, suite: Suite) -> Suite:
+        """The suite with only the selected tasks, methods and seeds (what would be trained)."""
+        return replace(suite, tasks=tuple(t for t in suite.tasks if not self.tasks or t in self.tasks),
+                       methods=tuple(m for m in suite.methods if not self.methods or m in self.methods),
+                       seeds=tuple(n for n in suite.seeds if not self.seeds or n in self.seeds))
 
     def selects(self, task: str, method: str, seed: int) -> bool:
         return ((not self.tasks or task in self.tasks) and (not self.methods or method in self.methods)
