@@ -11,7 +11,8 @@ What happens at the destination depends on what it holds under the same id:
   records it lacks are added, the ones it has are left as they are;
 - a training from before policies were kept (no policy.safetensors) and the source has one:
   the source is a rerun of the same inputs, so it takes the run's place and the earlier files
-  move to `superseded/<when it finished>/` inside the run's folder (kept, never deleted);
+  move to `superseded/<when it finished>/` inside the run's folder (kept, never deleted), and
+  the import says whether the rerun reproduces them (rerun_agreement);
 - another training with its own policy: nothing is changed, and the run is reported as a conflict.
 Each run is assembled in a temporary folder beside the destination and renamed into place, so
 a killed import leaves either the old run or the new one.
@@ -26,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from rrl_bench.core.store import RunSpec
+from rrl_bench.run.rerun_agreement import compare_runs
 
 # Files kept per run (beside eval/*.json and eval/stale/*.json); the rest is the trainer's scratch.
 KEPT = ("spec.json", "identity.json", "status.json", "provenance.json", "cost.json", "policy.safetensors",
@@ -41,6 +43,7 @@ class RunImportError(ValueError):
 class ImportReport:
     copied: list[str] = field(default_factory=list)
     replaced: list[str] = field(default_factory=list)  # reruns that superseded a run without a policy
+    agreement: dict[str, str] = field(default_factory=dict)  # replaced run id -> how it agrees with the earlier run
     merged: dict[str, list[str]] = field(default_factory=dict)  # run id -> evaluation records added
     unchanged: list[str] = field(default_factory=list)
     conflicts: dict[str, str] = field(default_factory=dict)  # run id -> why it was left alone
@@ -141,7 +144,12 @@ def import_run(src: Path, dest_store: Path, report: ImportReport) -> str:
     os.replace(dest, earlier)  # a kill here leaves the earlier run inside the temp folder, not lost
     os.replace(tmp, dest)
     report.replaced.append(rid)
-    return "replaced a run without a policy (its files: superseded/)"
+    agreement = compare_runs(dest, dest / "superseded" / earlier.name)
+    said = "replaced a run without a policy (its files: superseded/)"
+    if agreement is None:
+        return said
+    report.agreement[rid] = agreement.summary()
+    return f"{said}; against it: {agreement.summary()}"
 
 
 def import_runs(src_store: Path | str, dest_store: Path | str, run_ids: list[str] | None = None,

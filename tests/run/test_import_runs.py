@@ -67,6 +67,7 @@ def test_a_rerun_supersedes_a_run_without_a_policy_and_the_earlier_files_stay(tm
     earlier = {f: (dest / f).read_bytes() for f in _files(dest)}
     out = _import(tmp_path / "src", tmp_path / "dest")
     assert out.exit_code == 0 and "replaced a run without a policy" in out.output, out.output
+    assert "against it: curve differs from row 1: success 1 against 0" in out.output, "a rerun says if it reproduces"
     assert (dest / "policy.safetensors").read_bytes() == b"weights-a"
     assert (dest / "train" / "curve.csv").read_text() == "iteration,success\n1,1\n"
     assert not (dest / "eval" / "sensor-noise.json").exists(), "the earlier training's records do not stay current"
