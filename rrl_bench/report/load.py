@@ -167,7 +167,7 @@ def _curve_bytes(run: dict) -> bytes | None:
 
 def _merge_run(a: dict, b: dict, where_a: Path, where_b: Path) -> dict:
     """One record of a run met in two sources; ReportInputError where they disagree."""
-    skip = ("conditions", "curve", "source_device")
+    skip = ("conditions", "stale", "curve", "source_device")  # per suite: what its conditions found
     fields = sorted({k for k in (*a, *b) if k not in skip and a.get(k) != b.get(k)})
     fields += [f"evaluation under {c}" for c in a["conditions"] if c in b["conditions"]
                and a["conditions"][c] != b["conditions"][c]]
@@ -179,6 +179,9 @@ def _merge_run(a: dict, b: dict, where_a: Path, where_b: Path) -> dict:
                                "keep one of the two records (the store is content-addressed: re-run `rrl-bench run`)")
     merged = dict(a)
     merged["conditions"] = {**a["conditions"], **{c: v for c, v in b["conditions"].items() if c not in a["conditions"]}}
+    stale = _distinct([*(a.get("stale") or []), *(b.get("stale") or [])])
+    if stale:
+        merged["stale"] = stale
     if ca is None and cb is not None:
         merged["curve"] = b["curve"]
     return merged

@@ -97,6 +97,27 @@ def test_the_same_run_twice_is_kept_once_and_its_conditions_merge(reference, tmp
     assert len(load_sources([root / "door-quick", root / "door-quick" / "results.json"])) == 1  # same file once
 
 
+def test_a_record_stale_in_one_suite_and_not_asked_for_in_another_joins_and_stays_stale(reference, tmp_path):
+    root = tmp_path / "ref"
+    shutil.copytree(reference, root, ignore=shutil.ignore_patterns("report"))
+
+    def stale_object_color(data):  # a suite asking for object-color finds its record made under another definition
+        for r in data["runs"]:
+            del r["conditions"]["object-color"]
+            r["stale"] = ["object-color"]
+
+    def clean_only(data):  # a suite that does not ask for it finds nothing stale
+        data["suite"], data["suite_id"], data["conditions"] = "door-clean", "door-clean-quick", ["clean"]
+        for r in data["runs"]:
+            r["conditions"] = {"clean": r["conditions"]["clean"]}
+
+    _copy_suite(root / "door-quick", root / "door-stale-quick", stale_object_color)
+    _copy_suite(root / "door-quick", root / "door-clean-quick", clean_only)
+    results, _ = join(load_sources([root / "door-stale-quick", root / "door-clean-quick"]))
+    assert len(results["runs"]) == 9
+    assert all(r["stale"] == ["object-color"] and "object-color" not in r["conditions"] for r in results["runs"])
+
+
 def test_conflicting_duplicates_are_an_error_naming_the_run(reference, tmp_path):
     def tamper(data):
         data["suite_id"] = "door2-quick"
