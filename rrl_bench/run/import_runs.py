@@ -43,7 +43,6 @@ class RunImportError(ValueError):
 class ImportReport:
     copied: list[str] = field(default_factory=list)
     replaced: list[str] = field(default_factory=list)  # reruns that superseded a run without a policy
-    agreement: dict[str, str] = field(default_factory=dict)  # replaced run id -> how it agrees with the earlier run
     merged: dict[str, list[str]] = field(default_factory=dict)  # run id -> evaluation records added
     unchanged: list[str] = field(default_factory=list)
     conflicts: dict[str, str] = field(default_factory=dict)  # run id -> why it was left alone
@@ -144,12 +143,9 @@ def import_run(src: Path, dest_store: Path, report: ImportReport) -> str:
     os.replace(dest, earlier)  # a kill here leaves the earlier run inside the temp folder, not lost
     os.replace(tmp, dest)
     report.replaced.append(rid)
-    agreement = compare_runs(dest, dest / "superseded" / earlier.name)
     said = "replaced a run without a policy (its files: superseded/)"
-    if agreement is None:
-        return said
-    report.agreement[rid] = agreement.summary()
-    return f"{said}; against it: {agreement.summary()}"
+    agreement = compare_runs(dest, dest / "superseded" / earlier.name)
+    return said if agreement is None else f"{said}; against it: {agreement.summary()}"
 
 
 def import_runs(src_store: Path | str, dest_store: Path | str, run_ids: list[str] | None = None,
