@@ -92,8 +92,12 @@ def test_rename_moves_a_run_whose_setting_became_a_method_of_its_own(tmp_path):
     from rrl_bench.run.migrate import migrate_store
 
     reference = Path(__file__).resolve().parents[2] / "reports" / "reference" / "_store"
-    src = next(p for p in sorted(reference.iterdir()) if (p / "spec.json").is_file()
-               and json.loads((p / "spec.json").read_text())["method"] == "DAPG(State, human demos)")
+    run_dir = next(p for p in sorted(reference.iterdir()) if (p / "spec.json").is_file()
+                   and json.loads((p / "spec.json").read_text())["method"] == "DAPG(State, human demos)")
+    # The migrated files: the run itself, or, once it was retrained with its policy kept, the
+    # copy `store import` set aside under superseded/.
+    src = next(d for d in [run_dir, *sorted((run_dir / "superseded").glob("*"))]
+               if "migrated_from" in json.loads((d / "status.json").read_text()))
     fields = json.loads((src / "spec.json").read_text())
     old = RunSpec(fields["task"], "DAPG(State)", fields["seed"], fields["profile"], fields["encoder_weights"],
                   fields["code_version"])
@@ -107,4 +111,4 @@ def test_rename_moves_a_run_whose_setting_became_a_method_of_its_own(tmp_path):
     assert list(plain.stale) == [old.run_id] and "demos" in plain.stale[old.run_id]  # not DAPG(State)'s inputs now
     (run / "status.json").write_text(json.dumps({"state": "done"}))
     renamed = migrate_store(tmp_path, echo=lambda line: None, renames={"DAPG(State)": "DAPG(State, human demos)"})
-    assert renamed.rekeyed == {old.run_id: src.name}  # the very id the reference store gave it
+    assert renamed.rekeyed == {old.run_id: run_dir.name}  # the very id the reference store gave it
